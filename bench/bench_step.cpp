@@ -20,7 +20,12 @@ static void BM_Step(benchmark::State& state) {
   Sim sim(config(threads), settle_box_model(), {}, search());
   fill(sim, d);
   sim.run(5);  // set-up and warm-up outside the timing
+  const std::size_t builds0 = sim.search().builds();
   for (auto _ : state) sim.step();
+  state.counters["builds_per_1000_steps"] =
+      1000.0 * static_cast<double>(sim.search().builds() - builds0) / static_cast<double>(state.iterations());
+  state.counters["candidates_per_particle"] =
+      static_cast<double>(sim.search().pairs().size()) / static_cast<double>(sim.size());
   const double np = static_cast<double>(sim.size());
   state.counters["us_per_particle_step"] = benchmark::Counter(
       np * static_cast<double>(state.iterations()) * 1e-6,

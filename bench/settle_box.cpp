@@ -62,6 +62,7 @@ int main(int argc, char** argv) {
   int reorder = -1;
   bool scalar = false;
   bool uniform_cells = false;
+  double near = -1.0;
   for (int a = 1; a < argc; ++a) {
     const std::string arg = argv[a];
     auto next = [&]() -> std::string {
@@ -80,10 +81,12 @@ int main(int argc, char** argv) {
       scalar = true;
     else if (arg == "--uniform-cells")
       uniform_cells = true;
+    else if (arg == "--near")
+      near = std::stod(next());
     else {
       std::fprintf(stderr,
                    "usage: settle_box --data FILE [--steps M] [--threads T] [--reorder K] "
-                   "[--scalar] [--uniform-cells]\n");
+                   "[--scalar] [--uniform-cells] [--near F]\n");
       return 2;
     }
   }
@@ -100,6 +103,7 @@ int main(int argc, char** argv) {
   Config cfg{.dt = 5.0e-6, .gravity = {0, 0, -9.81}};
   cfg.threads = threads;
   if (reorder >= 0) cfg.reorder_interval = reorder;
+  if (near >= 0.0) cfg.near_fraction = near;
   cfg.kernel = scalar ? KernelPolicy::scalar : KernelPolicy::simd;
   CellGrid grid;
   grid.size_aware = !uniform_cells;  // same pairs, built faster for the 1:5.6 PSD
@@ -130,9 +134,11 @@ int main(int argc, char** argv) {
               sim.size(), steps, threads, us, z);
   std::fprintf(stderr,
                "settle_box: ke=%.6e rke=%.6e wall_contacts=%zu candidate_pairs=%zu "
-               "list_builds=%zu peak_rss_kib=%ld wall_s=%.3f cpu_s=%.3f\n",
+               "list_builds=%zu near_pairs=%zu near_builds=%zu peak_rss_kib=%ld wall_s=%.3f "
+               "cpu_s=%.3f\n",
                translational_kinetic_energy(sim.particles()),
                rotational_kinetic_energy(sim.particles()), sim.wall_contact_count(),
-               sim.search().pairs().size(), sim.search().builds(), peak_rss_kib(), secs, cpu);
+               sim.search().pairs().size(), sim.search().builds(), sim.near_pair_count(),
+               sim.near_list_builds(), peak_rss_kib(), secs, cpu);
   return 0;
 }

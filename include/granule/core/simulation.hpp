@@ -71,6 +71,12 @@ struct Config {
   /// Indices (not ids) change on a reorder.
   std::uint32_t reorder_interval = 20;
   std::size_t reorder_min_particles = 2048;
+  /// Near list: with a Verlet list of skin s, each step tests for contact only the candidates
+  /// found within r_i + r_j + near_fraction * s at the last near-list build (rebuilt when a
+  /// particle has moved near_fraction * s / 2 since, and with every Verlet-list build). The
+  /// contacts found, their order and so the results are the same as without it (bit for bit);
+  /// it only skips candidates that cannot touch yet. 0 turns it off.
+  double near_fraction = 0.25;
 };
 
 /// Optional simulation domain: particles whose centre leaves it are removed and reported.
@@ -348,6 +354,15 @@ class Simulation {
 
   /// Sphere-sphere contacts of the last force evaluation.
   std::size_t pair_contact_count() const { return pair_contacts_; }
+  /// Near-list builds so far (Config::near_fraction; diagnostics) and the candidates in the
+  /// current near lists.
+  std::size_t near_list_builds() const { return near_builds_; }
+  std::size_t near_pair_count() const {
+    std::size_t c = 0;
+    for (std::size_t t = 0; t < scratch_.size() && t < static_cast<std::size_t>(nthreads_); ++t)
+      c += scratch_[t].near_count;
+    return near_margin_ > 0.0 ? c : search_.pairs().size();
+  }
   std::size_t wall_contact_count() const { return wall_contacts_; }
 
   /// Calls f(i, j, result) for every touching pair (by index) with the current state, without
@@ -503,6 +518,9 @@ class Simulation {
   struct ThreadScratch {
     aligned_vector<double> acc;             // simd::acc_stride doubles per particle
     std::vector<std::uint32_t> contacts;    // touching candidates of this thread's chunk
+    std::vector<std::uint32_t> near_k;      // near candidates of the chunk (candidate numbers)
+    std::vector<PairIndex> near_pairs;      // and their particle pairs, packed
+    std::size_t near_count = 0;
     std::size_t count = 0;                  // contacts found
     Index lo = 0, hi = 0;                   // index range [lo, hi) the chunk's candidates touch
   };
@@ -514,13 +532,48 @@ class Simulation {
     if (scratch_.size() < static_cast<std::size_t>(nt)) scratch_.resize(static_cast<std::size_t>(nt));
     if (kin_.size() < n * simd::kin_stride) kin_.resize(n * simd::kin_stride);
     if (nt != chunk_threads_) chunks_stale_ = true;
+    if constexpr (Commit) update_near_state(n);
     parallel::run(nt, [&](int t, int team) { pair_forces<Commit>(t, team, n); });
     chunks_stale_ = false;
+    if constexpr (Commit) {
+      if (near_stale_ && near_margin_ > 0.0) ++near_builds_;
+      near_stale_ = false;
+    } else {
+      near_stale_ = true;  // a set-up pass does not build near lists (it must not end histories)
+    }
     chunk_threads_ = nt;
     std::size_t contacts = 0;
     for (int t = 0; t < nt; ++t) contacts += scratch_[static_cast<std::size_t>(t)].count;
     pair_contacts_ = contacts;
     wall_forces<Commit>();
+  }
+
+  /// Decides whether the near lists are rebuilt this step (before the force region): with every
+  /// Verlet-list build or thread-count change, and when a particle has moved more than half
+  /// the margin since the last near-list build (so no candidate outside a near list can have
+  /// closed the margin: each of the two particles moved less than half of it).
+  void update_near_state(std::size_t n) {
+    double margin = 0.0;
+    if constexpr (requires { static_cast<double>(search_.skin); })
+      margin = cfg_.near_fraction > 0.0 ? cfg_.near_fraction * search_.skin : 0.0;
+    if (!(margin > 0.0 && std::isfinite(margin))) {
+      near_margin_ = 0.0;
+      return;
+    }
+    const double *x = ps_.position.col(0), *y = ps_.position.col(1), *z = ps_.position.col(2);
+    if (!near_stale_ && !chunks_stale_ && margin == near_margin_ && near_x0_.size() == 3 * n) {
+      const double *x0 = near_x0_.data(), *y0 = x0 + n, *z0 = y0 + n;
+      double worst = 0.0;
+      for (std::size_t i = 0; i < n; ++i) {
+        const double dx = x[i] - x0[i], dy = y[i] - y0[i], dz = z[i] - z0[i];
+        worst = std::max(worst, dx * dx + dy * dy + dz * dz);
+      }
+      if (worst <= 0.25 * margin * margin) return;  // (NaN positions rebuild)
+    }
+    near_stale_ = true;
+    near_margin_ = margin;
+    near_x0_.resize(3 * n);
+    for (int k = 0; k < 3; ++k) std::copy_n(ps_.position.col(k), n, near_x0_.data() + k * n);
   }
 
   template <bool Commit>
@@ -546,13 +599,29 @@ class Simulation {
     double* acc = sc.acc.data();
     std::fill(acc + sc.lo * AS, acc + sc.hi * AS, 0.0);
 
-    // 1. touching candidates (a contact that ended loses its history)
+    // 1. touching candidates (a contact that ended loses its history); with near lists, only
+    // the near candidates are tested: the others cannot touch before the next near-list build,
+    // and lose their history when that list is built
     sc.contacts.resize(range.end - range.begin + 1);
-    const std::size_t cnt = simd::touching_pairs(
-        pairs.data(), range.begin, range.end, kin, sc.contacts.data(), [&](std::size_t k) {
-          if constexpr (Commit)
-            if (pair_hist_.active(k)) pair_hist_.release(k);
-        });
+    const auto end_contact = [&](std::uint32_t k) {
+      if constexpr (Commit)
+        if (pair_hist_.active(k)) pair_hist_.release(k);
+    };
+    std::size_t cnt = 0;
+    if (Commit && near_margin_ > 0.0) {
+      if (near_stale_) {
+        sc.near_k.resize(range.end - range.begin + 1);
+        sc.near_pairs.resize(range.end - range.begin + 1);
+        sc.near_count = simd::close_pairs(pairs.data(), nullptr, range.begin, range.end, kin,
+                                          near_margin_, sc.near_k.data(), end_contact);
+        for (std::size_t q = 0; q < sc.near_count; ++q) sc.near_pairs[q] = pairs[sc.near_k[q]];
+      }
+      cnt = simd::close_pairs(sc.near_pairs.data(), sc.near_k.data(), 0, sc.near_count, kin, 0.0,
+                              sc.contacts.data(), end_contact);
+    } else {
+      cnt = simd::close_pairs(pairs.data(), nullptr, range.begin, range.end, kin, 0.0,
+                              sc.contacts.data(), end_contact);
+    }
     sc.count = cnt;
 
     // 2. + 3. evaluate and accumulate
@@ -738,6 +807,10 @@ class Simulation {
   // performance state (scratch: not part of the physical state)
   int nthreads_ = 1, chunk_threads_ = 0;
   bool chunks_stale_ = true;
+  bool near_stale_ = true;      // the near lists must be rebuilt before the next contact test
+  double near_margin_ = 0.0;    // margin of the current near lists [m] (0: no near lists)
+  std::size_t near_builds_ = 0;
+  std::vector<double> near_x0_;  // positions at the last near-list build (x..., y..., z...)
   std::vector<ThreadScratch> scratch_;
   aligned_vector<double> kin_;  // simd::kin_stride doubles per particle, packed each step
   std::vector<std::uint8_t> near_wall_;  // plane pre-test flags

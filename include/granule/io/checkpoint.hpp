@@ -261,6 +261,8 @@ struct SimulationAccess {
     s.wall_hist_.restore(std::move(we));
     if constexpr (requires { s.search_.read_state(r); }) s.search_.read_state(r);
     s.params_dirty_ = true;  // the pair table is rebuilt from the (checked) materials
+    s.chunks_stale_ = true;  // scratch of the force loop (thread chunks, near lists) is rebuilt
+    s.near_stale_ = true;
     s.needs_setup_ = (flags & 2) != 0;
     s.dt_checked_ = (flags & 4) != 0;
     s.warned_ = (flags & 8) != 0;

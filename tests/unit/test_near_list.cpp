@@ -1,0 +1,107 @@
+// SPDX-License-Identifier: MIT
+// The near list (Config::near_fraction) is an exact shortcut: between near-list builds only the
+// candidates that were within r_i + r_j + margin are tested for contact, and no other candidate
+// can reach contact before the next build (a build follows any particle moving margin / 2). So a
+// run with near lists must equal the run without them byte for byte: same contacts in the same
+// order, same histories, same sums. No tolerance: any missed or late contact changes the bytes.
+// The particles start on a lattice without overlaps (reference PSD up to r = 0.5 mm, spacing
+// 1.05 mm) with random velocities of ~0.5 m/s, in a box: contacts open and close, near lists are
+// rebuilt every few steps and the Verlet list every ~10, with Morton reorders in between.
+#include "test_fast_paths_support.hpp"
+
+#include <doctest/doctest.h>
+
+#include <cstring>
+#include <random>
+
+using namespace granule;
+using namespace granule::test;
+
+namespace {
+std::vector<double> state_bytes(const FastSim& sim) {
+  std::vector<double> out;
+  const auto& ps = sim.particles();
+  for (const Field3* f : {&ps.position, &ps.velocity, &ps.angular_velocity, &ps.force, &ps.torque})
+    for (int k = 0; k < 3; ++k) out.insert(out.end(), f->col(k), f->col(k) + ps.size());
+  return out;
+}
+FastSim make(int threads, double near_fraction, KernelPolicy kernel = KernelPolicy::simd) {
+  Config cfg = fast_config(threads, kernel, 2);
+  cfg.near_fraction = near_fraction;
+  FastSim sim(cfg, settle_box_model(), {}, VerletList<CellGrid>(0.1e-3));
+  const MaterialId m = sim.add_material({.young = 1e7, .poisson = 0.267, .density = 7980});
+  sim.set_pair(m, m, {.restitution = 0.3, .sliding = 0.5, .rolling = 0.5});
+  constexpr int side = 14;
+  constexpr double h = 1.05e-3;
+  sim.add_wall(Plane{{0, 0, 0}, {1, 0, 0}}, m);
+  sim.add_wall(Plane{{side * h, 0, 0}, {-1, 0, 0}}, m);
+  sim.add_wall(Plane{{0, 0, 0}, {0, 1, 0}}, m);
+  sim.add_wall(Plane{{0, side * h, 0}, {0, -1, 0}}, m);
+  sim.add_wall(Plane{{0, 0, 0}, {0, 0, 1}}, m);
+  std::mt19937_64 rng(17);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::normal_distribution<double> vel(0.0, 0.5);
+  for (int a = 0; a < side; ++a)
+    for (int b = 0; b < side; ++b)
+      for (int c = 0; c < side; ++c) {
+        const double q = u(rng);
+        const double r = q < psd_share[0] ? psd_radius[0] : q < psd_share[0] + psd_share[1] ? psd_radius[1] : psd_radius[2];
+        sim.add_particle({.position = {(a + 0.5) * h, (b + 0.5) * h, (c + 0.5) * h},
+                          .velocity = {vel(rng), vel(rng), vel(rng)},
+                          .angular_velocity = {0, 0, 0},
+                          .radius = r,
+                          .material = m});
+      }
+  return sim;
+}
+bool same_bytes(const FastSim& a, const FastSim& b) {
+  const auto x = state_bytes(a), y = state_bytes(b);
+  return x.size() == y.size() && std::memcmp(x.data(), y.data(), x.size() * sizeof(double)) == 0;
+}
+}  // namespace
+
+TEST_CASE("near list: byte-identical to testing every candidate, 1 and 2 threads") {
+  for (int threads : {1, 2}) {
+    for (double f : {0.1, 0.25, 0.5}) {
+      CAPTURE(threads);
+      CAPTURE(f);
+      FastSim plain = make(threads, 0.0), near = make(threads, f);
+      std::size_t touched = 0;
+      for (int s = 0; s < 200; ++s) {
+        plain.step();
+        near.step();
+        touched += near.pair_contact_count();
+        if (s % 25 == 24) {
+          REQUIRE(same_bytes(plain, near));
+          REQUIRE(plain.pair_contact_count() == near.pair_contact_count());
+        }
+      }
+      CHECK(plain.pair_histories().active_entries().size() ==
+            near.pair_histories().active_entries().size());
+      CHECK(contact_set(plain) == contact_set(near));
+      // the shortcut was really taken, and rebuilt as particles moved
+      CHECK(plain.near_list_builds() == 0);
+      CHECK(near.near_list_builds() > near.search().builds());
+      CHECK(near.near_pair_count() < near.search().pairs().size());
+      CHECK(near.near_pair_count() >= near.pair_contact_count());
+      CHECK(touched > 200 * 20);  // contacts on every step (on average > 20 at a time)
+      MESSAGE("threads " << threads << ", near_fraction " << f << ": " << near.near_pair_count()
+                         << " near of " << near.search().pairs().size() << " candidates, "
+                         << near.near_list_builds() << " near builds, " << near.search().builds()
+                         << " list builds in 200 steps, " << touched / 200 << " contacts per step");
+    }
+  }
+}
+
+TEST_CASE("near list: scalar kernel and a change of thread count mid-run") {
+  FastSim plain = make(1, 0.0, KernelPolicy::scalar), near = make(1, 0.25, KernelPolicy::scalar);
+  plain.run(20);
+  near.run(20);
+  CHECK(same_bytes(plain, near));
+  plain.set_threads(2);
+  near.set_threads(2);  // new chunks: the near lists are rebuilt for them
+  plain.run(20);
+  near.run(20);
+  CHECK(same_bytes(plain, near));
+  CHECK(contact_set(plain) == contact_set(near));
+}
