@@ -138,3 +138,48 @@ TEST_CASE("plane pre-test keeps every sphere-plane contact") {
   CHECK(expected > 100);
   CHECK(sim.wall_contact_count() == expected);
 }
+
+TEST_CASE("batched wall kernel = scalar reference on planes, a cylinder and a cone, mixed materials") {
+  // Every wall contact goes through simd::wall_geometry + the batched laws (padded last batch,
+  // mixed-material batches one at a time) or through Model::evaluate; same contacts, same wall
+  // histories, forces and torques to round-off (tolerances as above). The cloud expands against
+  // six planes, a cylinder shell and a cone frustum standing in the box, so contacts slide and
+  // carry tangential history across steps.
+  auto make = [](KernelPolicy k) {
+    FastSim sim(fast_config(1, k, 0), settle_box_model(), {}, VerletList<CellGrid>(0.2e-3));
+    const double side = fill_cloud(sim, {.n = 3000, .solid_fraction = 0.45, .seed = 23, .materials = 3, .lid = true});
+    const MaterialId m0{0};
+    sim.add_wall(Cylinder{{0.5 * side, 0.5 * side, 0}, {0, 0, 1}, 0.3 * side, side}, m0);
+    sim.add_wall(ConeFrustum{{0.5 * side, 0.5 * side, 0.2 * side}, {0, 0, 1}, 0.1 * side, 0.45 * side, pi / 6}, m0);
+    return sim;
+  };
+  FastSim scalar = make(KernelPolicy::scalar), batched = make(KernelPolicy::simd);
+  for (int s = 0; s < 40; ++s) {
+    scalar.step();
+    batched.step();
+    if (s == 0) {
+      CHECK(difference(scalar, batched).force < 1e-11);
+      CHECK(difference(scalar, batched).torque < 1e-11);
+    }
+  }
+  REQUIRE(scalar.wall_contact_count() > 200);
+  CHECK(scalar.wall_contact_count() == batched.wall_contact_count());
+  const auto& ha = scalar.wall_histories().entries();
+  const auto& hb = batched.wall_histories().entries();
+  REQUIRE(ha.size() == hb.size());
+  double worst = 0, largest = 0;
+  for (std::size_t q = 0; q < ha.size(); ++q) {
+    CHECK(ha[q].slot == hb[q].slot);
+    CHECK(ha[q].particle == hb[q].particle);
+    const Vec3 a = ha[q].history.t.displacement, b = hb[q].history.t.displacement;
+    worst = std::max(worst, (a - b).norm());
+    largest = std::max(largest, a.norm());
+  }
+  REQUIRE(largest > 0);
+  CHECK(worst < 1e-8 * largest);
+  const Difference d = difference(scalar, batched);
+  CHECK(d.force < 1e-8);
+  CHECK(d.torque < 1e-8);
+  MESSAGE("wall contacts " << batched.wall_contact_count() << ", max rel. history difference "
+                           << worst / largest << ", force " << d.force);
+}

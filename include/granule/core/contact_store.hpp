@@ -117,6 +117,11 @@ class WallContactStore {
   }
   /// History of this contact: carried over if it existed at the last pass, else fresh.
   H& find(std::uint32_t slot, Index particle, std::uint32_t key) {
+    return next_[find_index(slot, particle, key)].history;
+  }
+  /// As find(), returning the entry's position in this pass; pending(q) is its history, valid
+  /// until the next find (which may grow the pass's buffer).
+  std::size_t find_index(std::uint32_t slot, Index particle, std::uint32_t key) {
     const auto q = std::tie(slot, particle, key);
     while (cursor_ < entries_.size() &&
            std::tie(entries_[cursor_].slot, entries_[cursor_].particle, entries_[cursor_].key) < q)
@@ -126,8 +131,9 @@ class WallContactStore {
       next_.push_back(entries_[cursor_]);
     else
       next_.push_back({slot, particle, key, H{}});
-    return next_.back().history;
+    return next_.size() - 1;
   }
+  H& pending(std::size_t q) { return next_[q].history; }
   /// Ends the pass: commit (a real step) or discard (a set-up force evaluation).
   void end(bool commit) {
     if (commit) entries_.swap(next_);

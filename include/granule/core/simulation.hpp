@@ -514,7 +514,6 @@ class Simulation {
   //      chunk touches (narrow after a spatial reorder);
   // then, particle by particle, F = m g + F_ext + the buffers in thread order. The sums are thus
   // race-free and, for a given thread count, identical run to run.
-  // Walls: one serial pass (the history store is a sorted merge), after the pairs.
   struct ThreadScratch {
     aligned_vector<double> acc;             // simd::acc_stride doubles per particle
     std::vector<std::uint32_t> contacts;    // touching candidates of this thread's chunk
@@ -729,16 +728,25 @@ class Simulation {
       }
       simd::evaluate_pairs<Commit>(model_, params_(mat[ii[0]], mat[jj[0]]), kin_.data(), ii, jj,
                                    hp, W, cfg_.dt, out);
-      for (std::size_t l = 0; l < W; ++l) {
-        const double f[3] = {out.force[0][l], out.force[1][l], out.force[2][l]};
-        const double ti[3] = {out.torque_i[0][l], out.torque_i[1][l], out.torque_i[2][l]};
-        const double tj[3] = {out.torque_j[0][l], out.torque_j[1][l], out.torque_j[2][l]};
-        accumulate(acc, ii[l], jj[l], f, ti, tj);
-      }
+      simd::accumulate_batch(acc, ii, jj, out, W);
     }
     return full;
   }
 
+  /// One sphere-wall contact found in the current wall's pass, for the batched wall kernel.
+  struct WallHit {
+    Index i;
+    std::size_t hist;  // WallContactStore::find_index
+    Vec3 normal;
+    double overlap;
+    Vec3 velocity;
+  };
+
+  // Walls: one serial pass, wall by wall (the history store is a sorted merge), after the pairs.
+  // Each wall's contacts are found in particle order (for planes, after a vectorised pre-test of
+  // the signed distances); with the batched kernel they are collected and evaluated simd::width
+  // at a time (KernelPolicy::simd), else one at a time through Model::evaluate. Forces are added
+  // in contact order either way.
   template <bool Commit>
   void wall_forces() {
     const std::size_t n = ps_.size();
@@ -746,13 +754,22 @@ class Simulation {
     const double* r = ps_.radius.data();
     const double* m = ps_.mass.data();
     const std::uint32_t* mat = ps_.material.data();
+    bool batched = false;
+    if constexpr (simd::SimdContactModel<Model>) batched = cfg_.kernel == KernelPolicy::simd;
     std::size_t wcontacts = 0;
     wall_hist_.begin();
     walls_.for_each_enabled([&](const auto& wall, std::uint32_t slot, std::uint32_t wmat) {
+      std::size_t hits = 0;
       auto visit = [&](std::size_t i) {
         const Vec3 xi = ps_.position.get(i);
         wall.for_each_contact(xi, r[i], [&](const WallContact& c) {
           ++wcontacts;
+          if (batched) {
+            if (hits == wall_hits_.size()) wall_hits_.emplace_back();
+            wall_hits_[hits++] = {static_cast<Index>(i), wall_hist_.find_index(slot, static_cast<Index>(i), c.key),
+                                  c.normal, c.overlap, c.velocity};
+            return;
+          }
           History& h = wall_hist_.find(slot, static_cast<Index>(i), c.key);
           const ContactGeometry<double> g =
               wall_geometry(c.normal, c.overlap, ps_.velocity.get(i), ps_.angular_velocity.get(i),
@@ -782,9 +799,64 @@ class Simulation {
       } else {
         for (std::size_t i = 0; i < n; ++i) visit(i);
       }
+      if constexpr (simd::SimdContactModel<Model>)
+        if (hits > 0) wall_batches<Commit>(hits, wmat);
     });
     wall_hist_.end(Commit);
     wall_contacts_ = wcontacts;
+  }
+
+  /// The batched wall kernel over the current wall's hits (wall material wmat): simd::width at a
+  /// time, the last batch padded; a batch whose particles mix materials runs one at a time.
+  template <bool Commit>
+  void wall_batches(std::size_t hits, std::uint32_t wmat)
+    requires simd::SimdContactModel<Model>
+  {
+    constexpr std::size_t W = simd::width;
+    const std::uint32_t* mat = ps_.material.data();
+    double *f0 = ps_.force.col(0), *f1 = ps_.force.col(1), *f2 = ps_.force.col(2);
+    double *t0 = ps_.torque.col(0), *t1 = ps_.torque.col(1), *t2 = ps_.torque.col(2);
+    alignas(64) double normal[3][W], overlap[W], velocity[3][W];
+    Index ii[W];
+    History* hp[W];
+    simd::BatchResult out;
+    for (std::size_t b = 0; b < hits; b += W) {
+      const std::size_t count = std::min(W, hits - b);
+      const WallHit* hit = wall_hits_.data() + b;
+      bool uniform = true;
+      for (std::size_t l = 0; l < count; ++l) uniform = uniform && mat[hit[l].i] == mat[hit[0].i];
+      if (!uniform) {
+        for (std::size_t l = 0; l < count; ++l) {
+          const WallHit& c = hit[l];
+          const ContactGeometry<double> g =
+              wall_geometry(c.normal, c.overlap, ps_.velocity.get(c.i), ps_.angular_velocity.get(c.i),
+                            c.velocity, ps_.radius[c.i], ps_.mass[c.i], cfg_.dt);
+          const ContactResult<double> res =
+              model_.evaluate(g, params_(mat[c.i], wmat), wall_hist_.pending(c.hist));
+          ps_.force.add(c.i, res.force);
+          ps_.torque.add(c.i, res.torque_i);
+        }
+        continue;
+      }
+      for (std::size_t l = 0; l < W; ++l) {
+        const WallHit& c = hit[l < count ? l : 0];
+        ii[l] = c.i;
+        overlap[l] = c.overlap;
+        for (int k = 0; k < 3; ++k) {
+          normal[k][l] = c.normal[k];
+          velocity[k][l] = c.velocity[k];
+        }
+        hp[l] = &wall_hist_.pending(c.hist);
+      }
+      simd::evaluate_geometry<Commit>(model_, params_(mat[hit[0].i], wmat),
+                                      simd::wall_geometry(kin_.data(), ii, normal, overlap, velocity, cfg_.dt),
+                                      hp, count, out);
+      for (std::size_t l = 0; l < count; ++l) {
+        const Index i = ii[l];
+        f0[i] += out.force[0][l], f1[i] += out.force[1][l], f2[i] += out.force[2][l];
+        t0[i] += out.torque_i[0][l], t1[i] += out.torque_i[1][l], t2[i] += out.torque_i[2][l];
+      }
+    }
   }
 
   Config cfg_;
@@ -814,6 +886,7 @@ class Simulation {
   std::vector<ThreadScratch> scratch_;
   aligned_vector<double> kin_;  // simd::kin_stride doubles per particle, packed each step
   std::vector<std::uint8_t> near_wall_;  // plane pre-test flags
+  std::vector<WallHit> wall_hits_;       // the current wall's contacts (batched wall kernel)
   SpatialOrder order_;
 };
 

@@ -25,6 +25,10 @@
 #include <type_traits>
 #include <utility>
 
+#if defined(__AVX512F__) || defined(__AVX2__)
+#include <immintrin.h>
+#endif
+
 namespace granule::simd {
 
 /// A batch from width scalars f(0), f(1), ... (built in registers: a store of scalars followed by
@@ -156,6 +160,36 @@ struct BatchResult {
   alignas(64) double torque_j[3][width];
 };
 
+#if defined(__AVX512F__)
+/// 8 x 8 transpose: out[l][c] = r_c[l] (two unpack stages then one cross-lane stage).
+inline void transpose8(__m512d r0, __m512d r1, __m512d r2, __m512d r3, __m512d r4, __m512d r5,
+                       __m512d r6, __m512d r7, __m512d* out) {
+  // a01 = [r0_0 r1_0 r0_2 r1_2 r0_4 r1_4 r0_6 r1_6], b01 = the odd columns, etc.
+  const __m512d a01 = _mm512_unpacklo_pd(r0, r1), b01 = _mm512_unpackhi_pd(r0, r1);
+  const __m512d a23 = _mm512_unpacklo_pd(r2, r3), b23 = _mm512_unpackhi_pd(r2, r3);
+  const __m512d a45 = _mm512_unpacklo_pd(r4, r5), b45 = _mm512_unpackhi_pd(r4, r5);
+  const __m512d a67 = _mm512_unpacklo_pd(r6, r7), b67 = _mm512_unpackhi_pd(r6, r7);
+  // columns (c, c + 2) of rows 0-3: [r0_c r1_c r2_c r3_c | r0_c+2 r1_c+2 r2_c+2 r3_c+2]
+  const __m512i lo = _mm512_setr_epi64(0, 1, 8, 9, 2, 3, 10, 11);
+  const __m512i hi = _mm512_setr_epi64(4, 5, 12, 13, 6, 7, 14, 15);
+  const __m512d c02 = _mm512_permutex2var_pd(a01, lo, a23), c46 = _mm512_permutex2var_pd(a01, hi, a23);
+  const __m512d c13 = _mm512_permutex2var_pd(b01, lo, b23), c57 = _mm512_permutex2var_pd(b01, hi, b23);
+  const __m512d d02 = _mm512_permutex2var_pd(a45, lo, a67), d46 = _mm512_permutex2var_pd(a45, hi, a67);
+  const __m512d d13 = _mm512_permutex2var_pd(b45, lo, b67), d57 = _mm512_permutex2var_pd(b45, hi, b67);
+  // column c = first halves of c.. and d.. ; column c + 2 = second halves
+  const __m512i first = _mm512_setr_epi64(0, 1, 2, 3, 8, 9, 10, 11);
+  const __m512i second = _mm512_setr_epi64(4, 5, 6, 7, 12, 13, 14, 15);
+  out[0] = _mm512_permutex2var_pd(c02, first, d02);
+  out[2] = _mm512_permutex2var_pd(c02, second, d02);
+  out[4] = _mm512_permutex2var_pd(c46, first, d46);
+  out[6] = _mm512_permutex2var_pd(c46, second, d46);
+  out[1] = _mm512_permutex2var_pd(c13, first, d13);
+  out[3] = _mm512_permutex2var_pd(c13, second, d13);
+  out[5] = _mm512_permutex2var_pd(c57, first, d57);
+  out[7] = _mm512_permutex2var_pd(c57, second, d57);
+}
+#endif
+
 /// Packed per-particle kinematics read by the pair kernels, one record of kin_stride doubles
 /// (two cache lines) per particle: x y z r | vx vy vz m | wx wy wz -.
 inline constexpr std::size_t kin_stride = 12;
@@ -240,24 +274,47 @@ inline ContactGeometry<Batch> pair_geometry(const double* kin, const Index* ii, 
   return g;
 }
 
-/// Evaluates `count` <= width contacts (particles ii[l], jj[l], history h[l]) with uniform
-/// params; lanes >= count repeat lane 0 and are neither stored nor returned. With Commit the
-/// history is advanced, else it is only read (the set-up pass).
+/// Geometry of `width` sphere-wall contacts (particles ii, packed records), as wall_geometry
+/// does for one; the wall's normal, overlap and velocity come per lane (SoA, lanes >= count
+/// repeat lane 0: the caller fills them).
+inline ContactGeometry<Batch> wall_geometry(const double* kin, const Index* ii,
+                                            const double (&normal)[3][width],
+                                            const double (&overlap)[width],
+                                            const double (&wall_velocity)[3][width], double dt) {
+  ContactGeometry<Batch> g;
+  LaneOffsets oi;
+  lane_offsets(ii, oi);
+  Vec3T<Batch> vr, wi;
+  for (std::size_t k = 0; k < 3; ++k) {
+    const auto e = static_cast<Eigen::Index>(k);
+    g.normal[e] = Batch::load_aligned(normal[k]);
+    vr[e] = gather(kin, oi, 4 + k) - Batch::load_aligned(wall_velocity[k]);
+    wi[e] = gather(kin, oi, 8 + k);
+  }
+  const Batch ri = gather(kin, oi, 3), mi = gather(kin, oi, 7);
+  g.overlap = Batch::load_aligned(overlap);
+  g.r_eff = ri;
+  g.m_eff = mi;
+  g.arm_i = ri - 0.5 * g.overlap;
+  g.arm_j = Batch(0.0);
+  g.rolling_radius = g.arm_i;
+  g.normal_velocity = vr.dot(g.normal);
+  g.tangential_velocity = vr - g.normal_velocity * g.normal - (g.arm_i * wi).cross(g.normal);
+  g.relative_angular_velocity = wi;
+  g.dt = dt;
+  return g;
+}
+
+/// Evaluates the laws on a batch of `count` <= width contacts of geometry g (lanes >= count are
+/// padding: neither stored nor meaningful), with uniform params and history h[l]. With Commit
+/// the history is advanced, else it is only read (the set-up pass).
 template <bool Commit, class Model>
   requires SimdContactModel<Model>
-void evaluate_pairs(const Model& model, const typename Model::Params& p, const double* kin,
-                    const Index* ii, const Index* jj, typename Model::History* const* h,
-                    std::size_t count, double dt, BatchResult& out) {
+void evaluate_geometry(const Model& model, const typename Model::Params& p,
+                       const ContactGeometry<Batch>& g, typename Model::History* const* h,
+                       std::size_t count, BatchResult& out) {
   using Parts = detail::contact_parts<Model>;
   using Tang = BatchTangential<typename Parts::tangential>;
-  Index ia[width], ja[width];
-  for (std::size_t l = 0; l < width; ++l) {
-    const std::size_t s = l < count ? l : 0;
-    ia[l] = ii[s];
-    ja[l] = jj[s];
-  }
-  const ContactGeometry<Batch> g = pair_geometry(kin, ia, ja, dt);
-
   using TangHistory = std::remove_reference_t<decltype(std::declval<typename Model::History&>().t)>;
   TangHistory* tp[width];
   for (std::size_t l = 0; l < width; ++l) tp[l] = &h[l < count ? l : 0]->t;
@@ -276,6 +333,63 @@ void evaluate_pairs(const Model& model, const typename Model::Params& p, const d
     force[k].store_aligned(out.force[k]);
     ti[k].store_aligned(out.torque_i[k]);
     tj[k].store_aligned(out.torque_j[k]);
+  }
+}
+
+/// Evaluates `count` <= width sphere-sphere contacts (particles ii[l], jj[l], history h[l]) with
+/// uniform params; lanes >= count repeat lane 0 and are neither stored nor returned.
+template <bool Commit, class Model>
+  requires SimdContactModel<Model>
+void evaluate_pairs(const Model& model, const typename Model::Params& p, const double* kin,
+                    const Index* ii, const Index* jj, typename Model::History* const* h,
+                    std::size_t count, double dt, BatchResult& out) {
+  Index ia[width], ja[width];
+  for (std::size_t l = 0; l < width; ++l) {
+    const std::size_t s = l < count ? l : 0;
+    ia[l] = ii[s];
+    ja[l] = jj[s];
+  }
+  evaluate_geometry<Commit>(model, p, pair_geometry(kin, ia, ja, dt), h, count, out);
+}
+
+/// Adds lanes [0, count) of a batch's results to the accumulation records (acc_stride doubles
+/// per particle): f_i += F, t_i += T_i, f_j -= F, t_j += T_j, lane by lane in order (so a
+/// particle in several lanes gets its sums in the same order as one contact at a time; and
+/// b - F == b + (-F) exactly, so the sums equal the scalar accumulation bit for bit).
+/// With AVX-512 the SoA results are transposed to one 8-double row per lane (24 shuffles), and
+/// each record gets one vector add; otherwise 12 scalar adds per lane.
+inline void accumulate_batch(double* acc, const Index* ii, const Index* jj, const BatchResult& out,
+                             std::size_t count) {
+  static_assert(acc_stride == 8);
+#if defined(__AVX512F__)
+  if constexpr (width == 8) {
+    const __m512d zero = _mm512_setzero_pd();
+    const __m512d f0 = _mm512_load_pd(out.force[0]), f1 = _mm512_load_pd(out.force[1]),
+                  f2 = _mm512_load_pd(out.force[2]);
+    __m512d rows_i[8], rows_j[8];
+    transpose8(f0, f1, f2, _mm512_load_pd(out.torque_i[0]), _mm512_load_pd(out.torque_i[1]),
+               _mm512_load_pd(out.torque_i[2]), zero, zero, rows_i);
+    transpose8(_mm512_sub_pd(zero, f0), _mm512_sub_pd(zero, f1), _mm512_sub_pd(zero, f2),
+               _mm512_load_pd(out.torque_j[0]), _mm512_load_pd(out.torque_j[1]),
+               _mm512_load_pd(out.torque_j[2]), zero, zero, rows_j);
+    for (std::size_t l = 0; l < count; ++l) {
+      double* a = acc + acc_stride * ii[l];
+      _mm512_store_pd(a, _mm512_add_pd(_mm512_load_pd(a), rows_i[l]));
+      double* b = acc + acc_stride * jj[l];
+      _mm512_store_pd(b, _mm512_add_pd(_mm512_load_pd(b), rows_j[l]));
+    }
+    return;
+  }
+#endif
+  for (std::size_t l = 0; l < count; ++l) {
+    double* a = acc + acc_stride * ii[l];
+    double* b = acc + acc_stride * jj[l];
+    for (int c = 0; c < 3; ++c) {
+      a[c] += out.force[c][l];
+      b[c] -= out.force[c][l];
+      a[3 + c] += out.torque_i[c][l];
+      b[3 + c] += out.torque_j[c][l];
+    }
   }
 }
 
