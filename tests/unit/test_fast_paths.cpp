@@ -183,3 +183,42 @@ TEST_CASE("batched wall kernel = scalar reference on planes, a cylinder and a co
   MESSAGE("wall contacts " << batched.wall_contact_count() << ", max rel. history difference "
                            << worst / largest << ", force " << d.force);
 }
+
+TEST_CASE("accumulate_batch adds a batch's results exactly as one contact at a time") {
+  // The AVX-512 path transposes the lanes' results and adds one record per lane; the sums must
+  // equal the scalar a += F, b -= F, a += T_i, b += T_j bit for bit, also when a particle
+  // appears in several lanes of one batch (here: particles 0..5 for 8 lanes, both sides).
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  constexpr std::size_t W = simd::width, n = 6;
+  aligned_vector<double> fast(n * simd::acc_stride), ref(n * simd::acc_stride);
+  for (std::size_t q = 0; q < fast.size(); ++q) fast[q] = ref[q] = u(rng);
+  for (int round = 0; round < 50; ++round) {
+    simd::BatchResult out;
+    Index ii[W], jj[W];
+    for (std::size_t l = 0; l < W; ++l) {
+      ii[l] = static_cast<Index>(rng() % n);
+      jj[l] = static_cast<Index>((ii[l] + 1 + rng() % (n - 1)) % n);
+      for (int c = 0; c < 3; ++c) {
+        out.force[c][l] = u(rng) * 1e3;
+        out.torque_i[c][l] = u(rng) * 1e-3;
+        out.torque_j[c][l] = u(rng) * 1e-3;
+      }
+    }
+    const std::size_t count = round % 5 == 4 ? W / 2 : W;  // a partial batch too
+    simd::accumulate_batch(fast.data(), ii, jj, out, count);
+    for (std::size_t l = 0; l < count; ++l)
+      for (int c = 0; c < 3; ++c) {
+        ref[simd::acc_stride * ii[l] + c] += out.force[c][l];
+        ref[simd::acc_stride * jj[l] + c] -= out.force[c][l];
+        ref[simd::acc_stride * ii[l] + 3 + c] += out.torque_i[c][l];
+        ref[simd::acc_stride * jj[l] + 3 + c] += out.torque_j[c][l];
+      }
+  }
+  for (std::size_t p = 0; p < n; ++p)
+    for (std::size_t c = 0; c < 6; ++c) {
+      CAPTURE(p);
+      CAPTURE(c);
+      CHECK(fast[simd::acc_stride * p + c] == ref[simd::acc_stride * p + c]);  // exact
+    }
+}
