@@ -19,6 +19,9 @@
 #include <granule/core/particles.hpp>
 #include <granule/parallel/omp.hpp>
 #include <granule/simd/batch.hpp>
+#include <granule/simd/fast_math.hpp>
+#include <granule/contact/hertz.hpp>
+#include <granule/contact/cdt.hpp>
 
 #include <concepts>
 #include <cstddef>
@@ -89,12 +92,12 @@ struct BatchTangential<Mindlin> {
     Vec3T<Batch>& s = h.displacement;
     s += g.tangential_velocity * g.dt;
     s -= s.dot(g.normal) * g.normal;
-    const Batch shear_mag = sqrt(s.squaredNorm());
+    const Batch shear_mag = sqrt_nonneg(s.squaredNorm());
     const Batch f_shear = fn.kt * shear_mag;
     const Batch f_friction = p.sliding * abs(fn.total);
     const Vec3T<Batch> spring = -fn.kt * s;
-    const auto sliding = f_shear > f_friction;
-    const Batch ratio = select(sliding, f_friction / f_shear, Batch(1.0));
+    const auto sliding = f_shear > f_friction;  // then f_shear > 0
+    const Batch ratio = select(sliding, divide(f_friction, select(sliding, f_shear, Batch(1.0))), Batch(1.0));
     const Batch damping = select(sliding, Batch(0.0), fn.gamma_t);
     s *= ratio;
     return {ratio * spring - damping * g.tangential_velocity};
@@ -106,6 +109,61 @@ void BatchTangential<Mindlin>::load(History& b, H* const* h, std::size_t count) 
   for (int k = 0; k < 3; ++k)
     b.displacement[k] = make_batch([&](std::size_t l) { return h[l < count ? l : 0]->displacement[k]; });
 }
+
+/// Batched form of a normal law: its own template force() by default (what a user's law gets);
+/// Hertz has a restatement with the divider-free square roots of fast_math.hpp.
+template <class L>
+struct BatchNormal {
+  static NormalForce<Batch> force(const L& law, const ContactGeometry<Batch>& g, const typename L::Params& p) {
+    return law.force(g, p);
+  }
+};
+/// Hertz, batched: the formulas of Hertz::force with sqrt(x) = x / sqrt(x) from rsqrt, and
+/// sqrt(St m*) = sqrt(4 G*/E*) sqrt(Sn m*) (St / Sn = 4 G*/E*), one root fewer.
+template <>
+struct BatchNormal<Hertz> {
+  static NormalForce<Batch> force(const Hertz& law, const ContactGeometry<Batch>& g, const Hertz::Params& p) {
+    constexpr double sqrt_5_6 = 0.91287092917527685576;  // sqrt(5/6)
+    const Batch sqrtval = sqrt_nonneg(g.r_eff * g.overlap);
+    const Batch sn = (2.0 * p.young_eff) * sqrtval;
+    const Batch st = (8.0 * p.shear_eff) * sqrtval;
+    const Batch kn = ((4.0 / 3.0) * p.young_eff) * sqrtval;
+    const Batch root_sn_m = sqrt_nonneg(sn * g.m_eff);
+    const Batch gamma_n = (-2.0 * sqrt_5_6 * p.beta) * root_sn_m;
+    const Batch gamma_t = law.tangential_damping
+                              ? Batch((-2.0 * sqrt_5_6 * p.beta * std::sqrt(4.0 * p.shear_eff / p.young_eff)) * root_sn_m)
+                              : Batch(0.0);
+    const Batch elastic = kn * g.overlap;
+    Batch total = elastic - gamma_n * g.normal_velocity;
+    if (law.limit_force) total = xsimd::select(total < Batch(0.0), Batch(0.0), total);
+    return {total, elastic, kn, st, gamma_n, gamma_t};
+  }
+};
+
+/// Batched form of a stateless rolling law: its own template torque() by default; Cdt has a
+/// restatement with rsqrt (scale = mu_r kn dn R_r / |w_rel|).
+template <class L>
+struct BatchRolling {
+  static Vec3T<Batch> torque(const L& law, const ContactGeometry<Batch>& g, const typename L::Params& p,
+                             const NormalForce<Batch>& fn) {
+    NoHistory nh;
+    return law.torque(g, p, fn, nh);
+  }
+};
+template <>
+struct BatchRolling<Cdt> {
+  static Vec3T<Batch> torque(const Cdt& law, const ContactGeometry<Batch>& g, const Cdt::Params& p,
+                             const NormalForce<Batch>& fn) {
+    const Vec3T<Batch>& w = g.relative_angular_velocity;
+    const Batch w2 = w.squaredNorm();
+    const auto spinning = w2 > Batch(0.0);
+    const Batch inv = rsqrt(xsimd::select(spinning, w2, Batch(1.0)));
+    const Batch scale = xsimd::select(spinning, p.rolling * fn.elastic * g.rolling_radius * inv, Batch(0.0));
+    Vec3T<Batch> tau = scale * w;
+    if (!law.torsion_torque) tau -= tau.dot(g.normal) * g.normal;
+    return -tau;
+  }
+};
 
 namespace detail {
 template <class M>
@@ -249,6 +307,34 @@ inline ContactGeometry<Batch> pair_geometry(const double* kin, const Index* ii, 
   lane_offsets(ii, oi);
   lane_offsets(jj, oj);
   Vec3T<Batch> d, vr, wi, wj;
+  Batch ri, rj, mi, mj;
+#if defined(__AVX512F__) && !defined(GRANULE_NO_HW_GATHER)
+  // One load per record half and 8 x 8 transposes instead of 22 gathers (gathers are slow on
+  // current Intel microcode; the values are the same).
+  static_assert(width == 8 && kin_stride == 12);
+  __m512d a[8], b[8], ta[8], tb[8];
+  for (std::size_t l = 0; l < 8; ++l) {
+    a[l] = _mm512_loadu_pd(kin + kin_stride * ii[l]);
+    b[l] = _mm512_loadu_pd(kin + kin_stride * jj[l]);
+  }
+  transpose8(a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], ta);  // x y z r vx vy vz m of i
+  transpose8(b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7], tb);
+  for (std::size_t l = 0; l < 8; ++l) {
+    a[l] = _mm512_maskz_loadu_pd(0x07, kin + kin_stride * ii[l] + 8);  // wx wy wz
+    b[l] = _mm512_maskz_loadu_pd(0x07, kin + kin_stride * jj[l] + 8);
+  }
+  __m512d wa[8], wb[8];
+  transpose8(a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], wa);
+  transpose8(b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7], wb);
+  for (Eigen::Index k = 0; k < 3; ++k) {
+    d[k] = Batch(ta[k]) - Batch(tb[k]);
+    vr[k] = Batch(ta[4 + k]) - Batch(tb[4 + k]);
+    wi[k] = Batch(wa[k]);
+    wj[k] = Batch(wb[k]);
+  }
+  ri = Batch(ta[3]), rj = Batch(tb[3]), mi = Batch(ta[7]), mj = Batch(tb[7]);
+  (void)oi, (void)oj;
+#else
   for (std::size_t k = 0; k < 3; ++k) {
     const auto e = static_cast<Eigen::Index>(k);
     d[e] = gather(kin, oi, k) - gather(kin, oj, k);
@@ -256,13 +342,17 @@ inline ContactGeometry<Batch> pair_geometry(const double* kin, const Index* ii, 
     wi[e] = gather(kin, oi, 8 + k);
     wj[e] = gather(kin, oj, 8 + k);
   }
-  const Batch ri = gather(kin, oi, 3), rj = gather(kin, oj, 3);
-  const Batch mi = gather(kin, oi, 7), mj = gather(kin, oj, 7);
-  const Batch dist = sqrt(d.squaredNorm());
-  g.normal = d / dist;
+  ri = gather(kin, oi, 3), rj = gather(kin, oj, 3);
+  mi = gather(kin, oi, 7), mj = gather(kin, oj, 7);
+#endif
+  // 1/|d| once (touching pairs: |d| > 0), then n = d / |d| and |d| = d.d / |d|
+  const Batch d2 = d.squaredNorm();
+  const Batch inv_dist = rsqrt(d2);
+  const Batch dist = d2 * inv_dist;
+  g.normal = d * inv_dist;
   g.overlap = ri + rj - dist;
-  g.r_eff = ri * rj / (ri + rj);
-  g.m_eff = mi * mj / (mi + mj);
+  g.r_eff = ri * rj * rcp(ri + rj);
+  g.m_eff = mi * mj * rcp(mi + mj);
   g.arm_i = ri - 0.5 * g.overlap;
   g.arm_j = rj - 0.5 * g.overlap;
   g.rolling_radius = g.r_eff;
@@ -320,10 +410,9 @@ void evaluate_geometry(const Model& model, const typename Model::Params& p,
   for (std::size_t l = 0; l < width; ++l) tp[l] = &h[l < count ? l : 0]->t;
   typename Tang::History th;
   Tang::load(th, tp, count);
-  const NormalForce<Batch> fn = model.normal.force(g, p.n);
+  const NormalForce<Batch> fn = BatchNormal<typename Parts::normal>::force(model.normal, g, p.n);
   const TangentialForce<Batch> ft = Tang::force(model.tangential, g, p.t, fn, th);
-  NoHistory nh;
-  const Vec3T<Batch> tr = model.rolling.torque(g, p.r, fn, nh);
+  const Vec3T<Batch> tr = BatchRolling<typename Parts::rolling>::torque(model.rolling, g, p.r, fn);
   const Vec3T<Batch> n_x_ft = g.normal.cross(ft.force);
   const Vec3T<Batch> force = fn.total * g.normal + ft.force;
   const Vec3T<Batch> ti = -g.arm_i * n_x_ft + tr;
