@@ -9,7 +9,9 @@
 
 #include <doctest/doctest.h>
 
+#include <cmath>
 #include <cstring>
+#include <random>
 #include <string>
 
 using namespace granule;
@@ -56,4 +58,49 @@ TEST_CASE("threads = 0 means all available threads") {
   CHECK(parallel::resolve_threads(0) >= 1);
   CHECK(parallel::resolve_threads(1) == 1);
   if (!parallel::has_openmp) CHECK(parallel::resolve_threads(4) == 1);
+}
+
+TEST_CASE("threads: wall contacts are summed by the thread owning the particle, in slot order") {
+  // Particles far apart (no pair contacts) slide on a floor, half of them also against a
+  // cylinder shell: only wall forces act, and each particle's are added
+  // in the same order whatever the thread count, so 1, 2 and 3 threads give identical bytes and
+  // identical wall histories (merged back from the threads' passes in (slot, particle) order).
+  auto make = [](int threads) {
+    FastSim sim(fast_config(threads, KernelPolicy::simd, 0), settle_box_model(), {},
+                VerletList<CellGrid>(0.1e-3));
+    const MaterialId m = sim.add_material({.young = 1e7, .poisson = 0.267, .density = 7980});
+    sim.set_pair(m, m, {.restitution = 0.3, .sliding = 0.5, .rolling = 0.5});
+    sim.add_wall(Plane{{0, 0, 0}, {0, 0, 1}}, m);
+    sim.add_wall(Cylinder{{0, 0, 0}, {0, 0, 1}, 0.02, 0.01}, m);
+    std::mt19937_64 rng(9);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    for (int k = 0; k < 120; ++k) {
+      const double a = 2 * pi * k / 120.0, rr = k % 2 ? 0.019501 : 0.010 + 0.002 * ((k / 2) % 3);
+      sim.add_particle({.position = {rr * std::cos(a), rr * std::sin(a), 0.49998e-3},
+                        .velocity = {-0.05 * std::sin(a), 0.05 * std::cos(a), 0.0},  // sliding along the ring
+                        .angular_velocity = {10 * u(rng), 10 * u(rng), 10 * u(rng)},
+                        .radius = 0.5e-3,
+                        .material = m});
+    }
+    return sim;
+  };
+  FastSim one = make(1), two = make(2), three = make(3);
+  for (FastSim* s : {&one, &two, &three}) s->run(60);
+  REQUIRE(one.pair_contact_count() == 0);
+  REQUIRE(one.wall_contact_count() > 150);  // 120 on the floor, 60 also on the cylinder
+  const auto a = state_bytes(one), b = state_bytes(two), c = state_bytes(three);
+  CHECK(std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0);
+  CHECK(std::memcmp(a.data(), c.data(), a.size() * sizeof(double)) == 0);
+  const auto &ha = one.wall_histories().entries(), &hb = two.wall_histories().entries(),
+             &hc = three.wall_histories().entries();
+  REQUIRE(ha.size() == hb.size());
+  REQUIRE(ha.size() == hc.size());
+  bool same = true;
+  for (std::size_t q = 0; q < ha.size(); ++q)
+    same = same && ha[q].slot == hb[q].slot && ha[q].particle == hb[q].particle &&
+           ha[q].history.t.displacement == hb[q].history.t.displacement &&
+           ha[q].slot == hc[q].slot && ha[q].particle == hc[q].particle &&
+           ha[q].history.t.displacement == hc[q].history.t.displacement;
+  CHECK(same);
+  MESSAGE("wall contacts " << one.wall_contact_count() << ", histories " << ha.size());
 }

@@ -110,33 +110,66 @@ class WallContactStore {
     H history;
   };
 
-  /// Starts a pass over all wall contacts (in (slot, particle, key) order).
-  void begin() {
-    next_.clear();
-    cursor_ = 0;
+  /// Starts a pass over all wall contacts by `team` threads. Each thread t visits the walls in
+  /// slot order, and for each wall its own particle range [lo_t, hi_t) in ascending order,
+  /// after begin_slot(t, slot, lo_t). end() then stores the contacts in (slot, particle, key)
+  /// order: for each slot, thread 0's, then thread 1's, ... (the ranges are ascending). With
+  /// one thread and no begin_slot call, find() may also simply run over everything in order.
+  void begin(int team = 1) {
+    team_ = static_cast<std::size_t>(team < 1 ? 1 : team);
+    if (lanes_.size() < team_) lanes_.resize(team_);
+    for (std::size_t t = 0; t < team_; ++t) {
+      lanes_[t].next.clear();
+      lanes_[t].segments.clear();
+      lanes_[t].cursor = 0;
+    }
+  }
+  /// Thread t starts wall `slot` at particle index lo.
+  void begin_slot(int t, std::uint32_t slot, Index lo) {
+    Lane& lane = lanes_[static_cast<std::size_t>(t)];
+    const auto q = std::make_tuple(slot, lo, std::uint32_t{0});
+    lane.cursor = static_cast<std::size_t>(
+        std::lower_bound(entries_.begin(), entries_.end(), q,
+                         [](const Entry& e, const auto& k) { return std::tie(e.slot, e.particle, e.key) < k; }) -
+        entries_.begin());
+    lane.segments.push_back(lane.next.size());
   }
   /// History of this contact: carried over if it existed at the last pass, else fresh.
   H& find(std::uint32_t slot, Index particle, std::uint32_t key) {
-    return next_[find_index(slot, particle, key)].history;
+    return lanes_[0].next[find_index(0, slot, particle, key)].history;
   }
-  /// As find(), returning the entry's position in this pass; pending(q) is its history, valid
-  /// until the next find (which may grow the pass's buffer).
-  std::size_t find_index(std::uint32_t slot, Index particle, std::uint32_t key) {
+  /// As find(), for thread t, returning the entry's position in t's pass; pending(t, q) is its
+  /// history, valid until t's next find (which may grow the buffer).
+  std::size_t find_index(int t, std::uint32_t slot, Index particle, std::uint32_t key) {
+    Lane& lane = lanes_[static_cast<std::size_t>(t)];
     const auto q = std::tie(slot, particle, key);
-    while (cursor_ < entries_.size() &&
-           std::tie(entries_[cursor_].slot, entries_[cursor_].particle, entries_[cursor_].key) < q)
-      ++cursor_;
-    if (cursor_ < entries_.size() &&
-        std::tie(entries_[cursor_].slot, entries_[cursor_].particle, entries_[cursor_].key) == q)
-      next_.push_back(entries_[cursor_]);
+    std::size_t& c = lane.cursor;
+    while (c < entries_.size() && std::tie(entries_[c].slot, entries_[c].particle, entries_[c].key) < q) ++c;
+    if (c < entries_.size() && std::tie(entries_[c].slot, entries_[c].particle, entries_[c].key) == q)
+      lane.next.push_back(entries_[c]);
     else
-      next_.push_back({slot, particle, key, H{}});
-    return next_.size() - 1;
+      lane.next.push_back({slot, particle, key, H{}});
+    return lane.next.size() - 1;
   }
-  H& pending(std::size_t q) { return next_[q].history; }
+  H& pending(int t, std::size_t q) { return lanes_[static_cast<std::size_t>(t)].next[q].history; }
   /// Ends the pass: commit (a real step) or discard (a set-up force evaluation).
   void end(bool commit) {
-    if (commit) entries_.swap(next_);
+    if (!commit) return;
+    if (team_ == 1 && lanes_[0].segments.empty()) {
+      entries_.swap(lanes_[0].next);
+      return;
+    }
+    merged_.clear();
+    const std::size_t slots = lanes_[0].segments.size();
+    for (std::size_t s = 0; s < slots; ++s)
+      for (std::size_t t = 0; t < team_; ++t) {
+        const Lane& lane = lanes_[t];
+        const std::size_t a = lane.segments[s];
+        const std::size_t b = s + 1 < lane.segments.size() ? lane.segments[s + 1] : lane.next.size();
+        merged_.insert(merged_.end(), lane.next.begin() + static_cast<std::ptrdiff_t>(a),
+                       lane.next.begin() + static_cast<std::ptrdiff_t>(b));
+      }
+    entries_.swap(merged_);
   }
   void clear() { entries_.clear(); }
   /// Replaces the stored contacts (checkpoint restore); they are re-sorted.
@@ -168,9 +201,15 @@ class WallContactStore {
       return std::tie(a.slot, a.particle, a.key) < std::tie(b.slot, b.particle, b.key);
     });
   }
-  std::vector<Entry> entries_, next_;
+  struct Lane {
+    std::vector<Entry> next;             // this pass's contacts of the thread, in visit order
+    std::vector<std::size_t> segments;   // where each wall slot starts in `next`
+    std::size_t cursor = 0;              // merge position in entries_
+  };
+  std::vector<Entry> entries_, merged_;
+  std::vector<Lane> lanes_ = std::vector<Lane>(1);
+  std::size_t team_ = 1;
   std::vector<Index> new_of_old_;
-  std::size_t cursor_ = 0;
 };
 
 }  // namespace granule

@@ -514,12 +514,23 @@ class Simulation {
   //      chunk touches (narrow after a spatial reorder);
   // then, particle by particle, F = m g + F_ext + the buffers in thread order. The sums are thus
   // race-free and, for a given thread count, identical run to run.
+  /// One sphere-wall contact found in the current wall's pass, for the batched wall kernel.
+  struct WallHit {
+    Index i;
+    std::size_t hist;  // WallContactStore::find_index
+    Vec3 normal;
+    double overlap;
+    Vec3 velocity;
+  };
+
   struct ThreadScratch {
     aligned_vector<double> acc;             // simd::acc_stride doubles per particle
     std::vector<std::uint32_t> contacts;    // touching candidates of this thread's chunk
     std::vector<std::uint32_t> near_k;      // near candidates of the chunk (candidate numbers)
     std::vector<PairIndex> near_pairs;      // and their particle pairs, packed
     std::size_t near_count = 0;
+    std::vector<WallHit> wall_hits;         // the current wall's contacts in this thread's range
+    std::size_t wall_contacts = 0;
     std::size_t count = 0;                  // contacts found
     Index lo = 0, hi = 0;                   // index range [lo, hi) the chunk's candidates touch
   };
@@ -532,7 +543,13 @@ class Simulation {
     if (kin_.size() < n * simd::kin_stride) kin_.resize(n * simd::kin_stride);
     if (nt != chunk_threads_) chunks_stale_ = true;
     if constexpr (Commit) update_near_state(n);
-    parallel::run(nt, [&](int t, int team) { pair_forces<Commit>(t, team, n); });
+    near_wall_.resize(n);
+    wall_hist_.begin(nt);
+    parallel::run(nt, [&](int t, int team) {
+      pair_forces<Commit>(t, team, n);
+      wall_forces<Commit>(t, team, n);  // after the pair sums (the barrier of their loop)
+    });
+    wall_hist_.end(Commit);
     chunks_stale_ = false;
     if constexpr (Commit) {
       if (near_stale_ && near_margin_ > 0.0) ++near_builds_;
@@ -544,7 +561,9 @@ class Simulation {
     std::size_t contacts = 0;
     for (int t = 0; t < nt; ++t) contacts += scratch_[static_cast<std::size_t>(t)].count;
     pair_contacts_ = contacts;
-    wall_forces<Commit>();
+    std::size_t wcontacts = 0;
+    for (int t = 0; t < nt; ++t) wcontacts += scratch_[static_cast<std::size_t>(t)].wall_contacts;
+    wall_contacts_ = wcontacts;
   }
 
   /// Decides whether the near lists are rebuilt this step (before the force region): with every
@@ -733,48 +752,41 @@ class Simulation {
     return full;
   }
 
-  /// One sphere-wall contact found in the current wall's pass, for the batched wall kernel.
-  struct WallHit {
-    Index i;
-    std::size_t hist;  // WallContactStore::find_index
-    Vec3 normal;
-    double overlap;
-    Vec3 velocity;
-  };
-
-  // Walls: one serial pass, wall by wall (the history store is a sorted merge), after the pairs.
-  // Each wall's contacts are found in particle order (for planes, after a vectorised pre-test of
-  // the signed distances); with the batched kernel they are collected and evaluated simd::width
-  // at a time (KernelPolicy::simd), else one at a time through Model::evaluate. Forces are added
-  // in contact order either way.
+  // Walls: each thread takes its own contiguous range of particles and visits the walls in slot
+  // order, each wall's contacts in particle order (for planes, after a vectorised pre-test of
+  // the signed distances); with the batched kernel they are collected and evaluated
+  // simd::width at a time (KernelPolicy::simd), else one at a time through Model::evaluate.
+  // A particle's wall forces are added in slot, then key order by the one thread owning it, so
+  // the wall sums do not depend on the thread count; the history store merges the threads'
+  // passes back into (slot, particle, key) order.
   template <bool Commit>
-  void wall_forces() {
-    const std::size_t n = ps_.size();
+  void wall_forces(int t, int team, std::size_t n) {
     const double dt = cfg_.dt;
     const double* r = ps_.radius.data();
     const double* m = ps_.mass.data();
     const std::uint32_t* mat = ps_.material.data();
     bool batched = false;
     if constexpr (simd::SimdContactModel<Model>) batched = cfg_.kernel == KernelPolicy::simd;
+    ThreadScratch& sc = scratch_[static_cast<std::size_t>(t)];
+    const parallel::Range range = parallel::split(n, t, team);
     std::size_t wcontacts = 0;
-    wall_hist_.begin();
     walls_.for_each_enabled([&](const auto& wall, std::uint32_t slot, std::uint32_t wmat) {
+      wall_hist_.begin_slot(t, slot, static_cast<Index>(range.begin));
       std::size_t hits = 0;
       auto visit = [&](std::size_t i) {
         const Vec3 xi = ps_.position.get(i);
         wall.for_each_contact(xi, r[i], [&](const WallContact& c) {
           ++wcontacts;
+          const std::size_t q = wall_hist_.find_index(t, slot, static_cast<Index>(i), c.key);
           if (batched) {
-            if (hits == wall_hits_.size()) wall_hits_.emplace_back();
-            wall_hits_[hits++] = {static_cast<Index>(i), wall_hist_.find_index(slot, static_cast<Index>(i), c.key),
-                                  c.normal, c.overlap, c.velocity};
+            if (hits == sc.wall_hits.size()) sc.wall_hits.emplace_back();
+            sc.wall_hits[hits++] = {static_cast<Index>(i), q, c.normal, c.overlap, c.velocity};
             return;
           }
-          History& h = wall_hist_.find(slot, static_cast<Index>(i), c.key);
           const ContactGeometry<double> g =
               wall_geometry(c.normal, c.overlap, ps_.velocity.get(i), ps_.angular_velocity.get(i),
                             c.velocity, r[i], m[i], dt);
-          const ContactResult<double> res = model_.evaluate(g, params_(mat[i], wmat), h);
+          const ContactResult<double> res = model_.evaluate(g, params_(mat[i], wmat), wall_hist_.pending(t, q));
           ps_.force.add(i, res.force);
           ps_.torque.add(i, res.torque_i);
         });
@@ -785,31 +797,28 @@ class Simulation {
         const double *x = ps_.position.col(0), *y = ps_.position.col(1), *z = ps_.position.col(2);
         const double px = wall.point.x(), py = wall.point.y(), pz = wall.point.z();
         const double nx = wall.normal.x(), ny = wall.normal.y(), nz = wall.normal.z();
-        near_wall_.resize(n);
         std::uint8_t* flag = near_wall_.data();
-        GRANULE_OMP_FOR_SIMD  // (serial here: no enclosing parallel region)
-        for (std::size_t i = 0; i < n; ++i) {
+        for (std::size_t i = range.begin; i < range.end; ++i) {
           const double ax = x[i] - px, ay = y[i] - py, az = z[i] - pz;
           const double d = ax * nx + ay * ny + az * nz;
           const double margin = 1e-12 * (std::abs(ax) + std::abs(ay) + std::abs(az) + r[i]);
           flag[i] = d < r[i] + margin ? 1 : 0;
         }
-        for (std::size_t i = 0; i < n; ++i)
+        for (std::size_t i = range.begin; i < range.end; ++i)
           if (flag[i]) visit(i);
       } else {
-        for (std::size_t i = 0; i < n; ++i) visit(i);
+        for (std::size_t i = range.begin; i < range.end; ++i) visit(i);
       }
       if constexpr (simd::SimdContactModel<Model>)
-        if (hits > 0) wall_batches<Commit>(hits, wmat);
+        if (hits > 0) wall_batches<Commit>(t, sc, hits, wmat);
     });
-    wall_hist_.end(Commit);
-    wall_contacts_ = wcontacts;
+    sc.wall_contacts = wcontacts;
   }
 
   /// The batched wall kernel over the current wall's hits (wall material wmat): simd::width at a
   /// time, the last batch padded; a batch whose particles mix materials runs one at a time.
   template <bool Commit>
-  void wall_batches(std::size_t hits, std::uint32_t wmat)
+  void wall_batches(int t, ThreadScratch& sc, std::size_t hits, std::uint32_t wmat)
     requires simd::SimdContactModel<Model>
   {
     constexpr std::size_t W = simd::width;
@@ -822,7 +831,7 @@ class Simulation {
     simd::BatchResult out;
     for (std::size_t b = 0; b < hits; b += W) {
       const std::size_t count = std::min(W, hits - b);
-      const WallHit* hit = wall_hits_.data() + b;
+      const WallHit* hit = sc.wall_hits.data() + b;
       bool uniform = true;
       for (std::size_t l = 0; l < count; ++l) uniform = uniform && mat[hit[l].i] == mat[hit[0].i];
       if (!uniform) {
@@ -832,7 +841,7 @@ class Simulation {
               wall_geometry(c.normal, c.overlap, ps_.velocity.get(c.i), ps_.angular_velocity.get(c.i),
                             c.velocity, ps_.radius[c.i], ps_.mass[c.i], cfg_.dt);
           const ContactResult<double> res =
-              model_.evaluate(g, params_(mat[c.i], wmat), wall_hist_.pending(c.hist));
+              model_.evaluate(g, params_(mat[c.i], wmat), wall_hist_.pending(t, c.hist));
           ps_.force.add(c.i, res.force);
           ps_.torque.add(c.i, res.torque_i);
         }
@@ -846,7 +855,7 @@ class Simulation {
           normal[k][l] = c.normal[k];
           velocity[k][l] = c.velocity[k];
         }
-        hp[l] = &wall_hist_.pending(c.hist);
+        hp[l] = &wall_hist_.pending(t, c.hist);
       }
       simd::evaluate_geometry<Commit>(model_, params_(mat[hit[0].i], wmat),
                                       simd::wall_geometry(kin_.data(), ii, normal, overlap, velocity, cfg_.dt),
@@ -886,7 +895,6 @@ class Simulation {
   std::vector<ThreadScratch> scratch_;
   aligned_vector<double> kin_;  // simd::kin_stride doubles per particle, packed each step
   std::vector<std::uint8_t> near_wall_;  // plane pre-test flags
-  std::vector<WallHit> wall_hits_;       // the current wall's contacts (batched wall kernel)
   SpatialOrder order_;
 };
 
