@@ -18,3 +18,18 @@ foreach(src ${_bench_sources})
   get_filename_component(name ${src} NAME_WE)
   target_compile_definitions(${name} PRIVATE GRANULE_ANCHOR_DIR="${GRANULE_ANCHOR_DIR}")
 endforeach()
+
+# Smoke runs (ctest label "bench"): every benchmark once, briefly, so that a benchmark that no
+# longer runs fails CI; the figures themselves are measured by hand (bench/README.md).
+if(GRANULE_BUILD_TESTS)
+  foreach(src ${_bench_sources})
+    get_filename_component(name ${src} NAME_WE)
+    set(_filter ".")
+    if(name STREQUAL "bench_step")
+      set(_filter "BM_Step/10000/")  # the 50k and 200k beds take long to set up
+    endif()
+    add_test(NAME "bench smoke: ${name}"
+             COMMAND ${name} --benchmark_min_time=0.01 --benchmark_filter=${_filter})
+    set_tests_properties("bench smoke: ${name}" PROPERTIES LABELS bench TIMEOUT 600)
+  endforeach()
+endif()

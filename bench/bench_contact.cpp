@@ -92,12 +92,7 @@ static void BM_PairForces_simd(benchmark::State& state) {
         ii[l] = s.pairs[k].i, jj[l] = s.pairs[k].j, hp[l] = &s.hist[k];
       }
       simd::evaluate_pairs<true>(s.model, s.params, s.kin.data(), ii, jj, hp, W, 5e-6, out);
-      for (std::size_t l = 0; l < W; ++l) {
-        const double f[3] = {out.force[0][l], out.force[1][l], out.force[2][l]};
-        const double ti[3] = {out.torque_i[0][l], out.torque_i[1][l], out.torque_i[2][l]};
-        const double tj[3] = {out.torque_j[0][l], out.torque_j[1][l], out.torque_j[2][l]};
-        add(s.acc.data(), ii[l], jj[l], f, ti, tj);
-      }
+      simd::accumulate_batch(s.acc.data(), ii, jj, out, W);
     }
     benchmark::DoNotOptimize(s.acc.data());
     benchmark::ClobberMemory();
