@@ -57,6 +57,10 @@ run_liggghts() {  # ranks -> "us natoms cn ke rss_mib"
     $1 ~ /^[0-9]+$/ && NF == 6 {ke=$4; cn=$6}
     END {printf "%.4f %d %.3f %.4e %.1f\n", loop*1e6/(natoms*m), natoms, cn, ke, rss/1024}' "$log"
 }
+# OpenMP threads spin between the parallel regions of a step instead of sleeping (MPI ranks
+# busy-poll too); on a VM a sleeping thread's wake-up costs more than a short region
+# (bench/README.md: 2-thread runs 10-25 % faster and far steadier). A setting the caller made wins.
+export OMP_WAIT_POLICY="${OMP_WAIT_POLICY:-active}"
 # granule: the settle_box line and its diagnostics.
 run_granule() {  # threads -> "us natoms cn ke rss_mib"
   local out err
