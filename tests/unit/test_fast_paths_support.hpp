@@ -89,6 +89,16 @@ inline FastModel settle_box_model() {
   return m;
 }
 
+/// Every byte of the particle state that a run produces (positions, velocities, spins, forces,
+/// torques), for byte-identity checks.
+inline std::vector<double> state_bytes(const FastSim& sim) {
+  std::vector<double> out;
+  const auto& ps = sim.particles();
+  for (const Field3* f : {&ps.position, &ps.velocity, &ps.angular_velocity, &ps.force, &ps.torque})
+    for (int k = 0; k < 3; ++k) out.insert(out.end(), f->col(k), f->col(k) + ps.size());
+  return out;
+}
+
 /// Touching pairs of the last force evaluation, by particle ids.
 inline std::set<std::pair<std::uint64_t, std::uint64_t>> contact_set(const FastSim& sim) {
   std::set<std::pair<std::uint64_t, std::uint64_t>> out;

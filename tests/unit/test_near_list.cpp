@@ -18,13 +18,6 @@ using namespace granule;
 using namespace granule::test;
 
 namespace {
-std::vector<double> state_bytes(const FastSim& sim) {
-  std::vector<double> out;
-  const auto& ps = sim.particles();
-  for (const Field3* f : {&ps.position, &ps.velocity, &ps.angular_velocity, &ps.force, &ps.torque})
-    for (int k = 0; k < 3; ++k) out.insert(out.end(), f->col(k), f->col(k) + ps.size());
-  return out;
-}
 FastSim make(int threads, double near_fraction, KernelPolicy kernel = KernelPolicy::simd) {
   Config cfg = fast_config(threads, kernel, 2);
   cfg.near_fraction = near_fraction;

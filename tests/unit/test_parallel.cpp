@@ -18,14 +18,6 @@ using namespace granule;
 using namespace granule::test;
 
 namespace {
-/// Every byte of the particle state that a run produces.
-std::vector<double> state_bytes(const FastSim& sim) {
-  std::vector<double> out;
-  const auto& ps = sim.particles();
-  for (const Field3* f : {&ps.position, &ps.velocity, &ps.angular_velocity, &ps.force, &ps.torque})
-    for (int k = 0; k < 3; ++k) out.insert(out.end(), f->col(k), f->col(k) + ps.size());
-  return out;
-}
 FastSim make(int threads) {
   FastSim sim(fast_config(threads, KernelPolicy::simd, 2), settle_box_model(), {},
               VerletList<CellGrid>(0.05e-3));

@@ -114,7 +114,7 @@ class WallContactStore {
   /// slot order, and for each wall its own particle range [lo_t, hi_t) in ascending order,
   /// after begin_slot(t, slot, lo_t). end() then stores the contacts in (slot, particle, key)
   /// order: for each slot, thread 0's, then thread 1's, ... (the ranges are ascending). With
-  /// one thread and no begin_slot call, find() may also simply run over everything in order.
+  /// one thread, begin_slot is optional: find() may simply run over everything in order.
   void begin(int team = 1) {
     team_ = static_cast<std::size_t>(team < 1 ? 1 : team);
     if (lanes_.size() < team_) lanes_.resize(team_);
@@ -155,7 +155,7 @@ class WallContactStore {
   /// Ends the pass: commit (a real step) or discard (a set-up force evaluation).
   void end(bool commit) {
     if (!commit) return;
-    if (team_ == 1 && lanes_[0].segments.empty()) {
+    if (team_ == 1) {  // one thread visited everything in order already
       entries_.swap(lanes_[0].next);
       return;
     }

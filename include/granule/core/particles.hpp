@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <span>
 #include <type_traits>
+#include <algorithm>
 #include <vector>
 
 namespace granule {
@@ -131,5 +132,26 @@ class ParticleStore {
   std::vector<std::uint64_t> scratch_u64_;
   std::vector<std::uint32_t> scratch_u32_;
 };
+
+/// Positions saved column by column (x..., y..., z...: 3 n doubles), as neighbour lists keep
+/// them to decide when to rebuild.
+inline void save_positions(const ParticleStore& ps, std::vector<double>& x0) {
+  const std::size_t n = ps.size();
+  x0.resize(3 * n);
+  for (int k = 0; k < 3; ++k) std::copy_n(ps.position.col(k), n, x0.data() + static_cast<std::size_t>(k) * n);
+}
+/// Largest squared displacement of any particle since save_positions() (a NaN position is
+/// skipped: the divergence guards report it).
+inline double max_squared_displacement(const ParticleStore& ps, const std::vector<double>& x0) {
+  const std::size_t n = ps.size();
+  const double *x = ps.position.col(0), *y = ps.position.col(1), *z = ps.position.col(2);
+  const double *x0p = x0.data(), *y0 = x0p + n, *z0 = y0 + n;
+  double worst = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double dx = x[i] - x0p[i], dy = y[i] - y0[i], dz = z[i] - z0[i];
+    worst = std::max(worst, dx * dx + dy * dy + dz * dz);
+  }
+  return worst;
+}
 
 }  // namespace granule

@@ -578,20 +578,12 @@ class Simulation {
       near_margin_ = 0.0;
       return;
     }
-    const double *x = ps_.position.col(0), *y = ps_.position.col(1), *z = ps_.position.col(2);
-    if (!near_stale_ && !chunks_stale_ && margin == near_margin_ && near_x0_.size() == 3 * n) {
-      const double *x0 = near_x0_.data(), *y0 = x0 + n, *z0 = y0 + n;
-      double worst = 0.0;
-      for (std::size_t i = 0; i < n; ++i) {
-        const double dx = x[i] - x0[i], dy = y[i] - y0[i], dz = z[i] - z0[i];
-        worst = std::max(worst, dx * dx + dy * dy + dz * dz);
-      }
-      if (worst <= 0.25 * margin * margin) return;  // (NaN positions rebuild)
-    }
+    if (!near_stale_ && !chunks_stale_ && margin == near_margin_ && near_x0_.size() == 3 * n &&
+        max_squared_displacement(ps_, near_x0_) <= 0.25 * margin * margin)
+      return;
     near_stale_ = true;
     near_margin_ = margin;
-    near_x0_.resize(3 * n);
-    for (int k = 0; k < 3; ++k) std::copy_n(ps_.position.col(k), n, near_x0_.data() + k * n);
+    save_positions(ps_, near_x0_);
   }
 
   template <bool Commit>
@@ -761,10 +753,7 @@ class Simulation {
   // passes back into (slot, particle, key) order.
   template <bool Commit>
   void wall_forces(int t, int team, std::size_t n) {
-    const double dt = cfg_.dt;
     const double* r = ps_.radius.data();
-    const double* m = ps_.mass.data();
-    const std::uint32_t* mat = ps_.material.data();
     bool batched = false;
     if constexpr (simd::SimdContactModel<Model>) batched = cfg_.kernel == KernelPolicy::simd;
     ThreadScratch& sc = scratch_[static_cast<std::size_t>(t)];
@@ -777,18 +766,14 @@ class Simulation {
         const Vec3 xi = ps_.position.get(i);
         wall.for_each_contact(xi, r[i], [&](const WallContact& c) {
           ++wcontacts;
-          const std::size_t q = wall_hist_.find_index(t, slot, static_cast<Index>(i), c.key);
-          if (batched) {
-            if (hits == sc.wall_hits.size()) sc.wall_hits.emplace_back();
-            sc.wall_hits[hits++] = {static_cast<Index>(i), q, c.normal, c.overlap, c.velocity};
+          const WallHit hit{static_cast<Index>(i), wall_hist_.find_index(t, slot, static_cast<Index>(i), c.key),
+                            c.normal, c.overlap, c.velocity};
+          if (!batched) {
+            wall_scalar(t, hit, wmat);
             return;
           }
-          const ContactGeometry<double> g =
-              wall_geometry(c.normal, c.overlap, ps_.velocity.get(i), ps_.angular_velocity.get(i),
-                            c.velocity, r[i], m[i], dt);
-          const ContactResult<double> res = model_.evaluate(g, params_(mat[i], wmat), wall_hist_.pending(t, q));
-          ps_.force.add(i, res.force);
-          ps_.torque.add(i, res.torque_i);
+          if (hits == sc.wall_hits.size()) sc.wall_hits.emplace_back();
+          sc.wall_hits[hits++] = hit;
         });
       };
       if constexpr (std::is_same_v<std::remove_cvref_t<decltype(wall)>, Plane>) {
@@ -815,6 +800,17 @@ class Simulation {
     sc.wall_contacts = wcontacts;
   }
 
+  /// The scalar reference kernel for one sphere-wall contact of thread t (wall material wmat).
+  void wall_scalar(int t, const WallHit& c, std::uint32_t wmat) {
+    const ContactGeometry<double> g =
+        wall_geometry(c.normal, c.overlap, ps_.velocity.get(c.i), ps_.angular_velocity.get(c.i),
+                      c.velocity, ps_.radius[c.i], ps_.mass[c.i], cfg_.dt);
+    const ContactResult<double> res =
+        model_.evaluate(g, params_(ps_.material[c.i], wmat), wall_hist_.pending(t, c.hist));
+    ps_.force.add(c.i, res.force);
+    ps_.torque.add(c.i, res.torque_i);
+  }
+
   /// The batched wall kernel over the current wall's hits (wall material wmat): simd::width at a
   /// time, the last batch padded; a batch whose particles mix materials runs one at a time.
   template <bool Commit>
@@ -835,16 +831,7 @@ class Simulation {
       bool uniform = true;
       for (std::size_t l = 0; l < count; ++l) uniform = uniform && mat[hit[l].i] == mat[hit[0].i];
       if (!uniform) {
-        for (std::size_t l = 0; l < count; ++l) {
-          const WallHit& c = hit[l];
-          const ContactGeometry<double> g =
-              wall_geometry(c.normal, c.overlap, ps_.velocity.get(c.i), ps_.angular_velocity.get(c.i),
-                            c.velocity, ps_.radius[c.i], ps_.mass[c.i], cfg_.dt);
-          const ContactResult<double> res =
-              model_.evaluate(g, params_(mat[c.i], wmat), wall_hist_.pending(t, c.hist));
-          ps_.force.add(c.i, res.force);
-          ps_.torque.add(c.i, res.torque_i);
-        }
+        for (std::size_t l = 0; l < count; ++l) wall_scalar(t, hit[l], wmat);
         continue;
       }
       for (std::size_t l = 0; l < W; ++l) {

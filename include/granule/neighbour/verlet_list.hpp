@@ -36,8 +36,7 @@ class VerletList {
     const std::size_t n = ps.size();
     if (skin <= 0.0 && n > 0) skin = *std::min_element(ps.radius.data(), ps.radius.data() + n);
     inner.build(ps, skin, pairs_);
-    x0_.resize(3 * n);
-    for (int k = 0; k < 3; ++k) std::copy_n(ps.position.col(k), n, x0_.data() + k * n);
+    save_positions(ps, x0_);
     n_built_ = n;
     valid_ = true;
     ++builds_;
@@ -80,16 +79,7 @@ class VerletList {
 
  private:
   bool moved_beyond_half_skin(const ParticleStore& ps) const {
-    const std::size_t n = ps.size();
-    const double *x = ps.position.col(0), *y = ps.position.col(1), *z = ps.position.col(2);
-    const double *x0 = x0_.data(), *y0 = x0 + n, *z0 = y0 + n;
-    const double lim2 = 0.25 * skin * skin;
-    double worst = 0.0;
-    for (std::size_t i = 0; i < n; ++i) {
-      const double dx = x[i] - x0[i], dy = y[i] - y0[i], dz = z[i] - z0[i];
-      worst = std::max(worst, dx * dx + dy * dy + dz * dz);
-    }
-    return !(worst <= lim2);  // NaN positions also force a rebuild
+    return !(max_squared_displacement(ps, x0_) <= 0.25 * skin * skin);
   }
 
   std::vector<PairIndex> pairs_;

@@ -303,9 +303,6 @@ inline ContactGeometry<Batch> pair_geometry(const double* kin, const Index* ii, 
                                             double dt) {
   using xsimd::sqrt;
   ContactGeometry<Batch> g;
-  LaneOffsets oi, oj;
-  lane_offsets(ii, oi);
-  lane_offsets(jj, oj);
   Vec3T<Batch> d, vr, wi, wj;
   Batch ri, rj, mi, mj;
 #if defined(__AVX512F__) && !defined(GRANULE_NO_HW_GATHER)
@@ -333,8 +330,10 @@ inline ContactGeometry<Batch> pair_geometry(const double* kin, const Index* ii, 
     wj[k] = Batch(wb[k]);
   }
   ri = Batch(ta[3]), rj = Batch(tb[3]), mi = Batch(ta[7]), mj = Batch(tb[7]);
-  (void)oi, (void)oj;
 #else
+  LaneOffsets oi, oj;
+  lane_offsets(ii, oi);
+  lane_offsets(jj, oj);
   for (std::size_t k = 0; k < 3; ++k) {
     const auto e = static_cast<Eigen::Index>(k);
     d[e] = gather(kin, oi, k) - gather(kin, oj, k);
