@@ -13,6 +13,10 @@
 
 #include <doctest/doctest.h>
 
+#include <algorithm>
+#include <cmath>
+#include <string_view>
+
 using namespace granule;
 using namespace granule::test;
 
@@ -221,4 +225,91 @@ TEST_CASE("accumulate_batch adds a batch's results exactly as one contact at a t
       CAPTURE(c);
       CHECK(fast[simd::acc_stride * p + c] == ref[simd::acc_stride * p + c]);  // exact
     }
+}
+
+namespace {
+/// VelocityVerlet without its fused pass (before_force_packed): Simulation then packs the pair
+/// kernels' records in a pass of its own.
+struct PlainVerlet {
+  static constexpr std::string_view name = "plain_velocity_verlet";
+  static constexpr bool parallel_loops = true;
+  void before_force(ParticleStore& ps, double dt) const { VelocityVerlet{}.before_force(ps, dt); }
+  void after_force(ParticleStore& ps, double dt) const { VelocityVerlet{}.after_force(ps, dt); }
+};
+}  // namespace
+
+TEST_CASE("fused drift and packing: before_force_packed = before_force then pack_kinematics, byte for byte") {
+  // 1000 + 3 particles: whole blocks of the fused loop and a ragged end
+  ParticleStore a;
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (std::uint64_t p = 0; p < 1003; ++p)
+    a.push_back(ParticleId{p}, Vec3(u(rng), u(rng), u(rng)), Vec3(u(rng), u(rng), u(rng)),
+                Vec3(u(rng), u(rng), u(rng)), 0.1 + 0.05 * u(rng), 1.0 + 0.5 * u(rng), 0);
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    a.force.set(i, Vec3(u(rng), u(rng), u(rng)));
+    a.torque.set(i, Vec3(u(rng), u(rng), u(rng)));
+  }
+  ParticleStore b = a;
+  std::vector<double> ka(a.size() * simd::kin_stride, -1.0), kb(ka);
+  const double dt = 1e-3;
+  VelocityVerlet{}.before_force(a, dt);
+  simd::pack_kinematics(a, ka.data());
+  VelocityVerlet{}.before_force_packed(b, dt, kb.data());
+  CHECK(ka == kb);
+  for (const auto f : {&ParticleStore::position, &ParticleStore::velocity, &ParticleStore::angular_velocity})
+    for (int k = 0; k < 3; ++k)
+      CHECK(std::equal((a.*f).col(k), (a.*f).col(k) + a.size(), (b.*f).col(k)));
+  // the record layout: x y z r | v m | w 0
+  const std::size_t i = 1002;
+  const double* q = kb.data() + simd::kin_stride * i;
+  CHECK(q[0] == b.position.col(0)[i]);
+  CHECK(q[3] == b.radius[i]);
+  CHECK(q[6] == b.velocity.col(2)[i]);
+  CHECK(q[7] == b.mass[i]);
+  CHECK(q[10] == b.angular_velocity.col(2)[i]);
+  CHECK(q[11] == 0.0);
+}
+
+TEST_CASE("fused step: byte-identical to an integrator without the fused pass, with reorders, 1 and 2 threads") {
+  // Reorders at every second list build (a small skin: several builds in 60 steps) permute the
+  // store after the fused pass has packed the records: the records must then be packed again.
+  // The per-thread accumulation buffers are zeroed by the force sums instead of a pass of their
+  // own; any record left over would add a previous step's force.
+  using PlainSim = Simulation<FastModel, PlainVerlet, VerletList<CellGrid>>;
+  const CloudOptions o{.n = 3000, .solid_fraction = 0.45, .seed = 3};
+  for (const int threads : {1, 2}) {
+    CAPTURE(threads);
+    FastSim fused(fast_config(threads, KernelPolicy::simd, 2), settle_box_model(), {},
+                  VerletList<CellGrid>(0.05e-3));
+    PlainSim plain(fast_config(threads, KernelPolicy::simd, 2), settle_box_model(), {},
+                   VerletList<CellGrid>(0.05e-3));
+    fill_cloud(fused, o);
+    fill_cloud(plain, o);
+    fused.run(60);
+    plain.run(60);
+    CHECK(fused.search().builds() >= 4);
+    CHECK(fused.pair_contact_count() == plain.pair_contact_count());
+    CHECK(state_bytes(fused) == state_bytes(plain));
+  }
+}
+
+TEST_CASE("max_squared_displacement: the largest over the store, any index, NaN skipped") {
+  ParticleStore ps;
+  for (std::uint64_t p = 0; p < 37; ++p)  // not a multiple of any SIMD width
+    ps.push_back(ParticleId{p}, Vec3(0.1 * static_cast<double>(p), 0, 0), Vec3::Zero(), Vec3::Zero(), 0.01, 1.0, 0);
+  std::vector<double> x0;
+  save_positions(ps, x0);
+  CHECK(max_squared_displacement(ps, x0) == 0.0);
+  for (const std::size_t i : {std::size_t{0}, std::size_t{5}, std::size_t{31}, std::size_t{36}}) {
+    CAPTURE(i);
+    save_positions(ps, x0);
+    ps.position.set(3, ps.position.get(3) + Vec3(0, 1e-4, 0));  // a smaller move elsewhere
+    ps.position.set(i, ps.position.get(i) + Vec3(3e-4, 0, -4e-4));
+    CHECK(max_squared_displacement(ps, x0) == doctest::Approx(25e-8).epsilon(1e-12));
+  }
+  save_positions(ps, x0);
+  ps.position.set(7, Vec3(std::nan(""), 0, 0));
+  ps.position.set(20, ps.position.get(20) + Vec3(0, 0, 2e-3));
+  CHECK(max_squared_displacement(ps, x0) == doctest::Approx(4e-6).epsilon(1e-12));
 }

@@ -40,7 +40,8 @@ inline Config fast_config(int threads, KernelPolicy kernel, std::uint32_t reorde
 }
 
 /// Fills sim with the cloud; returns the box edge [m].
-inline double fill_cloud(FastSim& sim, const CloudOptions& o) {
+template <class Sim>
+inline double fill_cloud(Sim& sim, const CloudOptions& o) {
   std::mt19937_64 rng(o.seed);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   std::vector<double> radii(o.n);
@@ -91,7 +92,8 @@ inline FastModel settle_box_model() {
 
 /// Every byte of the particle state that a run produces (positions, velocities, spins, forces,
 /// torques), for byte-identity checks.
-inline std::vector<double> state_bytes(const FastSim& sim) {
+template <class Sim>
+inline std::vector<double> state_bytes(const Sim& sim) {
   std::vector<double> out;
   const auto& ps = sim.particles();
   for (const Field3* f : {&ps.position, &ps.velocity, &ps.angular_velocity, &ps.force, &ps.torque})

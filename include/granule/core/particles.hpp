@@ -6,6 +6,8 @@
 // permute/remove (and later pack/unpack) cannot forget one.
 #include <granule/core/field.hpp>
 #include <granule/core/types.hpp>
+#include <granule/parallel/omp.hpp>
+#include <granule/simd/batch.hpp>
 
 #include <cstdint>
 #include <span>
@@ -142,15 +144,51 @@ inline void save_positions(const ParticleStore& ps, std::vector<double>& x0) {
 }
 /// Largest squared displacement of any particle since save_positions() (a NaN position is
 /// skipped: the divergence guards report it).
-inline double max_squared_displacement(const ParticleStore& ps, const std::vector<double>& x0) {
+/// The same over particles [begin, end) (x0 saved for the whole store).
+inline double max_squared_displacement(const ParticleStore& ps, const std::vector<double>& x0,
+                                       std::size_t begin, std::size_t end) {
+  using B = simd::Batch;
+  constexpr std::size_t W = simd::width;
   const std::size_t n = ps.size();
   const double *x = ps.position.col(0), *y = ps.position.col(1), *z = ps.position.col(2);
   const double *x0p = x0.data(), *y0 = x0p + n, *z0 = y0 + n;
-  double worst = 0.0;
-  for (std::size_t i = 0; i < n; ++i) {
-    const double dx = x[i] - x0p[i], dy = y[i] - y0[i], dz = z[i] - z0[i];
-    worst = std::max(worst, dx * dx + dy * dy + dz * dz);
+  B m(0.0);  // lane-wise maxima; select() keeps m where d is NaN
+  std::size_t i = begin;
+  for (; i + W <= end; i += W) {
+    const B dx = B::load_unaligned(x + i) - B::load_unaligned(x0p + i);
+    const B dy = B::load_unaligned(y + i) - B::load_unaligned(y0 + i);
+    const B dz = B::load_unaligned(z + i) - B::load_unaligned(z0 + i);
+    const B d = dx * dx + dy * dy + dz * dz;
+    m = xsimd::select(d > m, d, m);
   }
+  alignas(64) double lanes[W];
+  m.store_aligned(lanes);
+  double worst = 0.0;
+  for (const double v : lanes) worst = v > worst ? v : worst;
+  for (; i < end; ++i) {
+    const double dx = x[i] - x0p[i], dy = y[i] - y0[i], dz = z[i] - z0[i];
+    const double d = dx * dx + dy * dy + dz * dz;
+    worst = d > worst ? d : worst;
+  }
+  return worst;
+}
+inline double max_squared_displacement(const ParticleStore& ps, const std::vector<double>& x0) {
+  return max_squared_displacement(ps, x0, 0, ps.size());
+}
+/// The same on `threads` threads (each a contiguous part; the maximum does not depend on the
+/// split). Below 8192 particles per thread the calling thread does it alone.
+inline double max_squared_displacement(const ParticleStore& ps, const std::vector<double>& x0, int threads) {
+  const std::size_t n = ps.size();
+  if (threads <= 1 || n < 8192 * static_cast<std::size_t>(threads)) return max_squared_displacement(ps, x0);
+  constexpr int max_threads = 256;
+  threads = threads < max_threads ? threads : max_threads;
+  double part[max_threads] = {};
+  parallel::run(threads, [&](int t, int team) {
+    const parallel::Range r = parallel::split(n, t, team);
+    part[t] = max_squared_displacement(ps, x0, r.begin, r.end);
+  });
+  double worst = 0.0;
+  for (int t = 0; t < threads; ++t) worst = part[t] > worst ? part[t] : worst;
   return worst;
 }
 

@@ -31,6 +31,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <cstdio>
 #include <limits>
 #include <set>
@@ -127,6 +128,7 @@ class Simulation {
   explicit Simulation(Config cfg, Model model = {}, Integ integ = {}, Search search = {})
       : cfg_(cfg), model_(std::move(model)), integ_(std::move(integ)), search_(std::move(search)) {
     nthreads_ = parallel::resolve_threads(cfg_.threads);
+    share_threads();
     set_dt(cfg_.dt);
     if (!cfg_.gravity.allFinite())
       throw InputError("gravity", detail::to_text(cfg_.gravity.transpose()), "must be finite");
@@ -262,7 +264,14 @@ class Simulation {
     else if (params_dirty_)
       prepare_params();  // a wall or material pair added mid-run
     const double dt = cfg_.dt;
-    integrate([&] { integ_.before_force(ps_, dt); });
+    if constexpr (requires(double* k) { integ_.before_force_packed(ps_, dt, k); }) {
+      // the drift writes the pair kernels' records in the same pass (unless a reorder follows)
+      if (kin_.size() < ps_.size() * simd::kin_stride) kin_.resize(ps_.size() * simd::kin_stride);
+      integrate([&] { integ_.before_force_packed(ps_, dt, kin_.data()); });
+      kin_packed_ = true;
+    } else {
+      integrate([&] { integ_.before_force(ps_, dt); });
+    }
     // walls with a prescribed motion (moving meshes) move with the particles' drift, so the
     // forces below see both at t + dt
     if constexpr (requires { walls_.advance(dt); }) walls_.advance(dt);
@@ -308,6 +317,7 @@ class Simulation {
   void set_threads(int n) {
     cfg_.threads = n;
     nthreads_ = parallel::resolve_threads(n);
+    share_threads();
     chunks_stale_ = true;
   }
   /// Threads actually used (1 without OpenMP).
@@ -480,6 +490,11 @@ class Simulation {
     phase();
   }
 
+  /// A search with a thread count of its own (VerletList's displacement check) uses ours.
+  void share_threads() {
+    if constexpr (requires { search_.threads = 1; }) search_.threads = nthreads_;
+  }
+
   /// A reorder is due when the list is about to be rebuilt for the reorder_interval-th time
   /// since the last one (decided from the search's own build counter, so it is restored with it
   /// by a checkpoint); searches without a counter rebuild every step and reorder every
@@ -497,6 +512,7 @@ class Simulation {
   void reorder() {
     const std::span<const Index> order = order_.compute(ps_);
     ps_.permute(order);
+    kin_packed_ = false;
     wall_hist_.on_permute(order);
     search_.invalidate();
   }
@@ -533,6 +549,7 @@ class Simulation {
     std::size_t wall_contacts = 0;
     std::size_t count = 0;                  // contacts found
     Index lo = 0, hi = 0;                   // index range [lo, hi) the chunk's candidates touch
+    bool acc_clean = false;                 // acc is all zeros (the sums of the last step zeroed it)
   };
 
   template <bool Commit>
@@ -551,6 +568,7 @@ class Simulation {
     });
     wall_hist_.end(Commit);
     chunks_stale_ = false;
+    kin_packed_ = false;
     if constexpr (Commit) {
       if (near_stale_ && near_margin_ > 0.0) ++near_builds_;
       near_stale_ = false;
@@ -579,7 +597,7 @@ class Simulation {
       return;
     }
     if (!near_stale_ && !chunks_stale_ && margin == near_margin_ && near_x0_.size() == 3 * n &&
-        max_squared_displacement(ps_, near_x0_) <= 0.25 * margin * margin)
+        max_squared_displacement(ps_, near_x0_, nthreads_) <= 0.25 * margin * margin)
       return;
     near_stale_ = true;
     near_margin_ = margin;
@@ -590,7 +608,7 @@ class Simulation {
   void pair_forces(int t, int team, std::size_t n) {
     constexpr std::size_t AS = simd::acc_stride;
     double* kin = kin_.data();
-    simd::pack_kinematics(ps_, kin);  // a worksharing loop
+    if (!kin_packed_) simd::pack_kinematics(ps_, kin);  // a worksharing loop
     const auto pairs = search_.pairs();
     ThreadScratch& sc = scratch_[static_cast<std::size_t>(t)];
     const parallel::Range range = parallel::split(pairs.size(), t, team);
@@ -605,9 +623,16 @@ class Simulation {
       sc.lo = range.end > range.begin ? lo : 0;
       sc.hi = range.end > range.begin ? hi + 1 : 0;
     }
-    if (sc.acc.size() < n * AS) sc.acc.resize(n * AS);
+    // The sum loop below zeroes every record it reads, so the buffer is all zeros at the start
+    // of a step; it is cleared in full only when that did not happen (first step, growth,
+    // an interrupted step).
+    if (sc.acc.size() < n * AS) {
+      sc.acc.resize(n * AS);
+      sc.acc_clean = false;
+    }
+    if (!sc.acc_clean) std::fill(sc.acc.begin(), sc.acc.end(), 0.0);
+    sc.acc_clean = false;
     double* acc = sc.acc.data();
-    std::fill(acc + sc.lo * AS, acc + sc.hi * AS, 0.0);
 
     // 1. touching candidates (a contact that ended loses its history); with near lists, only
     // the near candidates are tested: the others cannot touch before the next near-list build,
@@ -617,7 +642,9 @@ class Simulation {
       if constexpr (Commit)
         if (pair_hist_.active(k)) pair_hist_.release(k);
     };
-    std::size_t cnt = 0;
+    const PairIndex* list = pairs.data();  // what is tested: the chunk, or its near list
+    const std::uint32_t* numbers = nullptr;
+    std::size_t first = range.begin, last = range.end;
     if (Commit && near_margin_ > 0.0) {
       if (near_stale_) {
         sc.near_k.resize(range.end - range.begin + 1);
@@ -626,19 +653,22 @@ class Simulation {
                                           near_margin_, sc.near_k.data(), end_contact);
         for (std::size_t q = 0; q < sc.near_count; ++q) sc.near_pairs[q] = pairs[sc.near_k[q]];
       }
-      cnt = simd::close_pairs(sc.near_pairs.data(), sc.near_k.data(), 0, sc.near_count, kin, 0.0,
-                              sc.contacts.data(), end_contact);
-    } else {
-      cnt = simd::close_pairs(pairs.data(), nullptr, range.begin, range.end, kin, 0.0,
-                              sc.contacts.data(), end_contact);
+      list = sc.near_pairs.data(), numbers = sc.near_k.data(), first = 0, last = sc.near_count;
+    }
+    // 2. + 3. evaluate and accumulate, in slices of the tested list: a slice's contacts are
+    // evaluated (whole batches; a batch may span slices) while their records are still in L1.
+    // The contacts, their batches and the order of the sums are those of one pass.
+    bool batched = false;
+    if constexpr (simd::SimdContactModel<Model>) batched = cfg_.kernel == KernelPolicy::simd;
+    constexpr std::size_t slice = 256;
+    std::size_t cnt = 0, b = 0;
+    for (std::size_t s0 = first; s0 < last; s0 += slice) {
+      cnt += simd::close_pairs(list, numbers, s0, std::min(last, s0 + slice), kin, 0.0,
+                               sc.contacts.data() + cnt, end_contact);
+      if constexpr (simd::SimdContactModel<Model>)
+        if (batched) b = pair_batches<Commit>(sc, acc, b, cnt);
     }
     sc.count = cnt;
-
-    // 2. + 3. evaluate and accumulate
-    std::size_t b = 0;
-    if constexpr (simd::SimdContactModel<Model>) {
-      if (cfg_.kernel == KernelPolicy::simd) b = pair_batches<Commit>(sc, acc);
-    }
     for (; b < cnt; ++b) pair_scalar<Commit>(sc.contacts[b], acc);
 
     if (team > 1) {
@@ -653,18 +683,25 @@ class Simulation {
                  *u2 = ps_.external_torque.col(2);
     const double* m = ps_.mass.data();
     const double gx = cfg_.gravity.x(), gy = cfg_.gravity.y(), gz = cfg_.gravity.z();
+    double* const cols[6] = {f0, f1, f2, t0, t1, t2};
+    constexpr std::size_t block = 512;
     GRANULE_OMP_FOR
-    for (std::size_t i = 0; i < n; ++i) {
-      double s[6] = {m[i] * gx + e0[i], m[i] * gy + e1[i], m[i] * gz + e2[i], u0[i], u1[i], u2[i]};
-      for (int u = 0; u < team; ++u) {
-        const ThreadScratch& o = scratch_[static_cast<std::size_t>(u)];
-        if (i < o.lo || i >= o.hi) continue;
-        const double* q = o.acc.data() + AS * i;
-        for (int c = 0; c < 6; ++c) s[c] += q[c];
+    for (std::size_t b0 = 0; b0 < n; b0 += block) {
+      const std::size_t b1 = std::min(n, b0 + block);
+      GRANULE_SIMD
+      for (std::size_t i = b0; i < b1; ++i) {
+        f0[i] = m[i] * gx + e0[i], f1[i] = m[i] * gy + e1[i], f2[i] = m[i] * gz + e2[i];
+        t0[i] = u0[i], t1[i] = u1[i], t2[i] = u2[i];
       }
-      f0[i] = s[0], f1[i] = s[1], f2[i] = s[2];
-      t0[i] = s[3], t1[i] = s[4], t2[i] = s[5];
+      // then each thread's sums in thread order; the records read are cleared for the next step
+      for (int u = 0; u < team; ++u) {
+        ThreadScratch& o = scratch_[static_cast<std::size_t>(u)];
+        const std::size_t lo = std::max<std::size_t>(b0, o.lo), hi = std::min<std::size_t>(b1, o.hi);
+        if (lo < hi) simd::drain_accumulators(o.acc.data(), lo, hi, cols);
+      }
     }
+    // (after the loop's barrier every thread's records [lo, hi) are zero; none outside were written)
+    sc.acc_clean = true;
   }
 
   /// Adds one contact's result to an accumulation buffer (j gets -force).
@@ -702,22 +739,23 @@ class Simulation {
     accumulate(acc, i, j, res.force.data(), res.torque_i.data(), res.torque_j.data());
   }
 
-  /// The batched kernel over this thread's contacts, simd::width at a time; a batch whose lanes
-  /// mix material pairs runs through the scalar kernel. Returns the contacts done (the rest,
-  /// fewer than one batch, are left to the scalar kernel; the order of the sums is unchanged).
+  /// The batched kernel over this thread's contacts [from, to), simd::width at a time; a batch
+  /// whose lanes mix material pairs runs through the scalar kernel. Returns the end of the
+  /// contacts done (the rest, fewer than one batch, wait for the next slice or the scalar
+  /// kernel; the order of the sums is unchanged).
   template <bool Commit>
-  std::size_t pair_batches(ThreadScratch& sc, double* acc)
+  std::size_t pair_batches(ThreadScratch& sc, double* acc, std::size_t from, std::size_t to)
     requires simd::SimdContactModel<Model>
   {
     constexpr std::size_t W = simd::width;
     const auto pairs = search_.pairs();
     const std::uint32_t* mat = ps_.material.data();
-    const std::size_t full = sc.count / W * W;
+    const std::size_t full = from + (to - from) / W * W;
     Index ii[W], jj[W];
     History* hp[W];
     History copies[W];
     simd::BatchResult out;
-    for (std::size_t b = 0; b < full; b += W) {
+    for (std::size_t b = from; b < full; b += W) {
       const std::uint32_t* ks = sc.contacts.data() + b;
       bool uniform = true;
       for (std::size_t l = 0; l < W; ++l) {
@@ -751,6 +789,50 @@ class Simulation {
   // A particle's wall forces are added in slot, then key order by the one thread owning it, so
   // the wall sums do not depend on the thread count; the history store merges the threads'
   // passes back into (slot, particle, key) order.
+  struct PlaneTest {
+    Vec3 point, normal;
+  };
+  /// near_wall_[i] for particles [lo, hi): bit p set when the signed distance to plane p is
+  /// below r_i plus a margin far above the round-off of the two ways of computing it (the
+  /// planes' own test decides). NP planes unrolled, so the particle loop vectorises.
+  template <int NP>
+  void plane_masks(const PlaneTest* pl, std::size_t lo, std::size_t hi) {
+    // local restrict pointers: the byte stores may otherwise alias everything (a scalar loop)
+    const double* __restrict x = ps_.position.col(0);
+    const double* __restrict y = ps_.position.col(1);
+    const double* __restrict z = ps_.position.col(2);
+    const double* __restrict rad = ps_.radius.data();
+    std::uint8_t* __restrict flag = near_wall_.data();
+    double px[NP], py[NP], pz[NP], nx[NP], ny[NP], nz[NP];
+    for (int p = 0; p < NP; ++p) {
+      px[p] = pl[p].point.x(), py[p] = pl[p].point.y(), pz[p] = pl[p].point.z();
+      nx[p] = pl[p].normal.x(), ny[p] = pl[p].normal.y(), nz[p] = pl[p].normal.z();
+    }
+    for (std::size_t i = lo; i < hi; ++i) {
+      unsigned mask = 0;
+      for (int p = 0; p < NP; ++p) {
+        const double ax = x[i] - px[p], ay = y[i] - py[p], az = z[i] - pz[p];
+        const double d = ax * nx[p] + ay * ny[p] + az * nz[p];
+        const double margin = 1e-12 * (std::abs(ax) + std::abs(ay) + std::abs(az) + rad[i]);
+        mask |= (d < rad[i] + margin ? 1u : 0u) << p;
+      }
+      flag[i] = static_cast<std::uint8_t>(mask);
+    }
+  }
+  void plane_pretest(const PlaneTest* pl, int np, std::size_t lo, std::size_t hi) {
+    switch (np) {
+      case 0: return;
+      case 1: return plane_masks<1>(pl, lo, hi);
+      case 2: return plane_masks<2>(pl, lo, hi);
+      case 3: return plane_masks<3>(pl, lo, hi);
+      case 4: return plane_masks<4>(pl, lo, hi);
+      case 5: return plane_masks<5>(pl, lo, hi);
+      case 6: return plane_masks<6>(pl, lo, hi);
+      case 7: return plane_masks<7>(pl, lo, hi);
+      default: return plane_masks<8>(pl, lo, hi);
+    }
+  }
+
   template <bool Commit>
   void wall_forces(int t, int team, std::size_t n) {
     const double* r = ps_.radius.data();
@@ -759,6 +841,17 @@ class Simulation {
     ThreadScratch& sc = scratch_[static_cast<std::size_t>(t)];
     const parallel::Range range = parallel::split(n, t, team);
     std::size_t wcontacts = 0;
+    // Plane pre-tests in one pass over this thread's particles for the first 8 enabled planes:
+    // bit p of near_wall_[i] = particle i may touch the p-th plane (one read of the positions
+    // instead of one per plane: at large N that pass is a stream from memory).
+    PlaneTest planes[8];
+    int nplanes = 0;
+    walls_.for_each_enabled([&](const auto& wall, std::uint32_t, std::uint32_t) {
+      if constexpr (std::is_same_v<std::remove_cvref_t<decltype(wall)>, Plane>)
+        if (nplanes < 8) planes[nplanes++] = {wall.point, wall.normal};
+    });
+    plane_pretest(planes, nplanes, range.begin, range.end);
+    int plane_no = 0;
     walls_.for_each_enabled([&](const auto& wall, std::uint32_t slot, std::uint32_t wmat) {
       wall_hist_.begin_slot(t, slot, static_cast<Index>(range.begin));
       std::size_t hits = 0;
@@ -776,22 +869,28 @@ class Simulation {
           sc.wall_hits[hits++] = hit;
         });
       };
+      bool tested = false;
       if constexpr (std::is_same_v<std::remove_cvref_t<decltype(wall)>, Plane>) {
-        // A vectorised pre-test of every particle's signed distance (with a margin far above
-        // the round-off of the two ways of computing it), then the plane's own exact test.
-        const double *x = ps_.position.col(0), *y = ps_.position.col(1), *z = ps_.position.col(2);
-        const double px = wall.point.x(), py = wall.point.y(), pz = wall.point.z();
-        const double nx = wall.normal.x(), ny = wall.normal.y(), nz = wall.normal.z();
-        std::uint8_t* flag = near_wall_.data();
-        for (std::size_t i = range.begin; i < range.end; ++i) {
-          const double ax = x[i] - px, ay = y[i] - py, az = z[i] - pz;
-          const double d = ax * nx + ay * ny + az * nz;
-          const double margin = 1e-12 * (std::abs(ax) + std::abs(ay) + std::abs(az) + r[i]);
-          flag[i] = d < r[i] + margin ? 1 : 0;
+        const int p = plane_no++;
+        if (p < 8) {  // the flagged particles, then the plane's own exact test
+          tested = true;
+          const std::uint8_t* flag = near_wall_.data();
+          const std::uint8_t bit = static_cast<std::uint8_t>(1u << p);
+          const std::uint64_t bits = 0x0101010101010101ull * bit;
+          const std::size_t lo = range.begin, hi = range.end;
+          std::size_t i = lo;
+          for (; i + 8 <= hi; i += 8) {  // skip eight clear flags at a time (most particles)
+            std::uint64_t word;
+            std::memcpy(&word, flag + i, 8);
+            if ((word & bits) == 0) continue;
+            for (std::size_t l = i; l < i + 8; ++l)
+              if (flag[l] & bit) visit(l);
+          }
+          for (; i < hi; ++i)
+            if (flag[i] & bit) visit(i);
         }
-        for (std::size_t i = range.begin; i < range.end; ++i)
-          if (flag[i]) visit(i);
-      } else {
+      }
+      if (!tested) {  // walls without a pre-test (and planes beyond the eighth)
         for (std::size_t i = range.begin; i < range.end; ++i) visit(i);
       }
       if constexpr (simd::SimdContactModel<Model>)
@@ -881,6 +980,7 @@ class Simulation {
   std::vector<double> near_x0_;  // positions at the last near-list build (x..., y..., z...)
   std::vector<ThreadScratch> scratch_;
   aligned_vector<double> kin_;  // simd::kin_stride doubles per particle, packed each step
+  bool kin_packed_ = false;     // kin_ holds the current state (written by the integrator's drift)
   std::vector<std::uint8_t> near_wall_;  // plane pre-test flags
   SpatialOrder order_;
 };

@@ -22,6 +22,8 @@ class VerletList {
   /// Skin [m]. <= 0 selects the smallest particle radius at the first build.
   double skin = 0.0;
   Inner inner{};
+  /// Threads for the displacement check of every step (a Simulation sets its own count).
+  int threads = 1;
 
   VerletList() = default;
   explicit VerletList(double skin_, Inner in = {}) : skin(skin_), inner(std::move(in)) {}
@@ -79,7 +81,7 @@ class VerletList {
 
  private:
   bool moved_beyond_half_skin(const ParticleStore& ps) const {
-    return !(max_squared_displacement(ps, x0_) <= 0.25 * skin * skin);
+    return !(max_squared_displacement(ps, x0_, threads) <= 0.25 * skin * skin);
   }
 
   std::vector<PairIndex> pairs_;

@@ -11,10 +11,12 @@
 #define GRANULE_OMP_FOR GRANULE_PRAGMA(omp for schedule(static))
 #define GRANULE_OMP_FOR_SIMD GRANULE_PRAGMA(omp for simd schedule(static))
 #define GRANULE_OMP_BARRIER GRANULE_PRAGMA(omp barrier)
+#define GRANULE_SIMD GRANULE_PRAGMA(omp simd)
 #else
 #define GRANULE_OMP_FOR
 #define GRANULE_OMP_FOR_SIMD _Pragma("GCC ivdep")
 #define GRANULE_OMP_BARRIER
+#define GRANULE_SIMD _Pragma("GCC ivdep")
 #endif
 
 #include <cstddef>

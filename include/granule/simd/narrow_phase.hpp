@@ -3,8 +3,8 @@
 // The narrow phase of the pair loop: which candidate pairs of a neighbour list touch
 // (|x_i - x_j| < r_i + r_j), compacted into a list of candidate numbers. Branch-free: about half
 // the candidates of a dense bed touch, so a branch on it would be mispredicted. With AVX-512 the
-// test runs 8 candidates at a time (gathers from the packed records, compress-store of the
-// touching ones); otherwise one at a time. Both give the same list (same comparison, same order).
+// test runs 8 candidates at a time (loads of the packed records transposed to batches,
+// compress-store of the touching ones); otherwise one at a time. Both give the same list (same comparison, same order).
 //
 // The same test with a margin (|x_i - x_j| < r_i + r_j + margin) builds the near list the
 // Simulation keeps between Verlet-list builds (see Simulation::pair_forces): a margin of 0 is
@@ -33,17 +33,21 @@ std::size_t close_pairs(const PairIndex* pairs, const std::uint32_t* numbers, st
 #if defined(__AVX512F__) && defined(__AVX512VL__)
   static_assert(sizeof(PairIndex) == 8 && kin_stride == 12);
   const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
-  const __m256i stride = _mm256_set1_epi32(static_cast<int>(kin_stride));
   const __m512d vmargin = _mm512_set1_pd(margin);
   for (; k + 8 <= end; k += 8) {
-    const __m512i p = _mm512_loadu_si512(static_cast<const void*>(pairs + k));
-    const __m256i vi = _mm256_mullo_epi32(_mm512_cvtepi64_epi32(p), stride);
-    const __m256i vj = _mm256_mullo_epi32(_mm512_cvtepi64_epi32(_mm512_srli_epi64(p, 32)), stride);
-    const __m512d dx = _mm512_sub_pd(_mm512_i32gather_pd(vi, kin + 0, 8), _mm512_i32gather_pd(vj, kin + 0, 8));
-    const __m512d dy = _mm512_sub_pd(_mm512_i32gather_pd(vi, kin + 1, 8), _mm512_i32gather_pd(vj, kin + 1, 8));
-    const __m512d dz = _mm512_sub_pd(_mm512_i32gather_pd(vi, kin + 2, 8), _mm512_i32gather_pd(vj, kin + 2, 8));
-    const __m512d rs = _mm512_add_pd(
-        _mm512_add_pd(_mm512_i32gather_pd(vi, kin + 3, 8), _mm512_i32gather_pd(vj, kin + 3, 8)), vmargin);
+    const double* ra[8];
+    const double* rb[8];
+    for (std::size_t l = 0; l < 8; ++l) {
+      ra[l] = kin + kin_stride * pairs[k + l].i;
+      rb[l] = kin + kin_stride * pairs[k + l].j;
+    }
+    __m512d a[4], b[4];
+    load_transpose4x8(ra, a);  // x y z r of the i and the j particles
+    load_transpose4x8(rb, b);
+    const __m512d dx = _mm512_sub_pd(a[0], b[0]);
+    const __m512d dy = _mm512_sub_pd(a[1], b[1]);
+    const __m512d dz = _mm512_sub_pd(a[2], b[2]);
+    const __m512d rs = _mm512_add_pd(_mm512_add_pd(a[3], b[3]), vmargin);
     // same operation order as the scalar test: (dx*dx + dy*dy) + dz*dz < rs*rs
     const __m512d d2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)),
                                      _mm512_mul_pd(dz, dz));

@@ -20,6 +20,7 @@
 #include <granule/parallel/omp.hpp>
 #include <granule/simd/batch.hpp>
 #include <granule/simd/fast_math.hpp>
+#include <granule/simd/records.hpp>
 #include <granule/contact/hertz.hpp>
 #include <granule/contact/cdt.hpp>
 
@@ -45,6 +46,78 @@ inline Batch make_batch(F&& f) {
   return make_batch(f, std::make_index_sequence<width>{});
 }
 
+
+#if defined(__AVX512F__)
+/// 8 x 8 transpose: out[l][c] = r_c[l] (two unpack stages then one cross-lane stage).
+inline void transpose8(__m512d r0, __m512d r1, __m512d r2, __m512d r3, __m512d r4, __m512d r5,
+                       __m512d r6, __m512d r7, __m512d* out) {
+  // a01 = [r0_0 r1_0 r0_2 r1_2 r0_4 r1_4 r0_6 r1_6], b01 = the odd columns, etc.
+  const __m512d a01 = _mm512_unpacklo_pd(r0, r1), b01 = _mm512_unpackhi_pd(r0, r1);
+  const __m512d a23 = _mm512_unpacklo_pd(r2, r3), b23 = _mm512_unpackhi_pd(r2, r3);
+  const __m512d a45 = _mm512_unpacklo_pd(r4, r5), b45 = _mm512_unpackhi_pd(r4, r5);
+  const __m512d a67 = _mm512_unpacklo_pd(r6, r7), b67 = _mm512_unpackhi_pd(r6, r7);
+  // columns (c, c + 2) of rows 0-3: [r0_c r1_c r2_c r3_c | r0_c+2 r1_c+2 r2_c+2 r3_c+2]
+  const __m512i lo = _mm512_setr_epi64(0, 1, 8, 9, 2, 3, 10, 11);
+  const __m512i hi = _mm512_setr_epi64(4, 5, 12, 13, 6, 7, 14, 15);
+  const __m512d c02 = _mm512_permutex2var_pd(a01, lo, a23), c46 = _mm512_permutex2var_pd(a01, hi, a23);
+  const __m512d c13 = _mm512_permutex2var_pd(b01, lo, b23), c57 = _mm512_permutex2var_pd(b01, hi, b23);
+  const __m512d d02 = _mm512_permutex2var_pd(a45, lo, a67), d46 = _mm512_permutex2var_pd(a45, hi, a67);
+  const __m512d d13 = _mm512_permutex2var_pd(b45, lo, b67), d57 = _mm512_permutex2var_pd(b45, hi, b67);
+  // column c = first halves of c.. and d.. ; column c + 2 = second halves
+  const __m512i first = _mm512_setr_epi64(0, 1, 2, 3, 8, 9, 10, 11);
+  const __m512i second = _mm512_setr_epi64(4, 5, 6, 7, 12, 13, 14, 15);
+  out[0] = _mm512_permutex2var_pd(c02, first, d02);
+  out[2] = _mm512_permutex2var_pd(c02, second, d02);
+  out[4] = _mm512_permutex2var_pd(c46, first, d46);
+  out[6] = _mm512_permutex2var_pd(c46, second, d46);
+  out[1] = _mm512_permutex2var_pd(c13, first, d13);
+  out[3] = _mm512_permutex2var_pd(c13, second, d13);
+  out[5] = _mm512_permutex2var_pd(c57, first, d57);
+  out[7] = _mm512_permutex2var_pd(c57, second, d57);
+}
+#endif
+
+#if defined(__AVX512F__)
+/// Eight rows of four doubles as four batches: out[c][l] = rows[l][c] (12 shuffles).
+[[gnu::always_inline]] inline void transpose4x8(const __m256d* rows, __m512d* out) {
+  const __m512d t0 = _mm512_insertf64x4(_mm512_castpd256_pd512(rows[0]), rows[4], 1);
+  const __m512d t1 = _mm512_insertf64x4(_mm512_castpd256_pd512(rows[1]), rows[5], 1);
+  const __m512d t2 = _mm512_insertf64x4(_mm512_castpd256_pd512(rows[2]), rows[6], 1);
+  const __m512d t3 = _mm512_insertf64x4(_mm512_castpd256_pd512(rows[3]), rows[7], 1);
+  // u0 = [a0 a1 c0 c1 | a4 a5 c4 c5], u1 = [b0 b1 d0 d1 | b4 b5 d4 d5] (columns a b c d), u2, u3
+  // the same of rows 2 3 6 7
+  const __m512d u0 = _mm512_unpacklo_pd(t0, t1), u1 = _mm512_unpackhi_pd(t0, t1);
+  const __m512d u2 = _mm512_unpacklo_pd(t2, t3), u3 = _mm512_unpackhi_pd(t2, t3);
+  const __m512i even = _mm512_setr_epi64(0, 1, 8, 9, 4, 5, 12, 13);
+  const __m512i odd = _mm512_setr_epi64(2, 3, 10, 11, 6, 7, 14, 15);
+  out[0] = _mm512_permutex2var_pd(u0, even, u2);
+  out[2] = _mm512_permutex2var_pd(u0, odd, u2);
+  out[1] = _mm512_permutex2var_pd(u1, even, u3);
+  out[3] = _mm512_permutex2var_pd(u1, odd, u3);
+}
+/// The inverse for three columns: rows[l] = [c0[l] c1[l] c2[l] 0] (12 shuffles).
+[[gnu::always_inline]] inline void transpose3x8_rows(__m512d c0, __m512d c1, __m512d c2, __m256d* rows) {
+  const __m512d zero = _mm512_setzero_pd();
+  const __m512d u0 = _mm512_unpacklo_pd(c0, c1), u1 = _mm512_unpackhi_pd(c0, c1);  // [a0 b0 a2 b2 ..], [a1 b1 ..]
+  const __m512d u2 = _mm512_unpacklo_pd(c2, zero), u3 = _mm512_unpackhi_pd(c2, zero);
+  const __m512i lo = _mm512_setr_epi64(0, 1, 8, 9, 2, 3, 10, 11);
+  const __m512i hi = _mm512_setr_epi64(4, 5, 12, 13, 6, 7, 14, 15);
+  const __m512d p02 = _mm512_permutex2var_pd(u0, lo, u2), p46 = _mm512_permutex2var_pd(u0, hi, u2);
+  const __m512d p13 = _mm512_permutex2var_pd(u1, lo, u3), p57 = _mm512_permutex2var_pd(u1, hi, u3);
+  rows[0] = _mm512_castpd512_pd256(p02), rows[2] = _mm512_extractf64x4_pd(p02, 1);
+  rows[4] = _mm512_castpd512_pd256(p46), rows[6] = _mm512_extractf64x4_pd(p46, 1);
+  rows[1] = _mm512_castpd512_pd256(p13), rows[3] = _mm512_extractf64x4_pd(p13, 1);
+  rows[5] = _mm512_castpd512_pd256(p57), rows[7] = _mm512_extractf64x4_pd(p57, 1);
+}
+/// The first four doubles of eight records (x y z r of kin records a[0..7]) as four batches:
+/// out[c][l] = a[l][c]. Eight 256-bit loads and 12 shuffles in place of four gathers (gathers
+/// are slow on current Intel microcode; the values are the same).
+[[gnu::always_inline]] inline void load_transpose4x8(const double* const* a, __m512d* out) {
+  __m256d rows[8];
+  for (std::size_t l = 0; l < 8; ++l) rows[l] = _mm256_loadu_pd(a[l]);
+  transpose4x8(rows, out);
+}
+#endif
 
 /// Batched form of a tangential law: History (batched), load/store per lane, force().
 template <class L>
@@ -80,6 +153,14 @@ struct BatchTangential<Mindlin> {
   static void load(History& b, H* const* h, std::size_t count);
   template <class H>
   static void store(const History& b, H* const* h, std::size_t count) {
+#if defined(__AVX512F__)
+    if constexpr (width == 8) {  // transposed to rows, one masked store of three doubles each
+      __m256d rows[8];
+      transpose3x8_rows(b.displacement[0], b.displacement[1], b.displacement[2], rows);
+      for (std::size_t l = 0; l < count; ++l) _mm256_mask_storeu_pd(h[l]->displacement.data(), 0x7, rows[l]);
+      return;
+    }
+#endif
     alignas(64) double c[3][width];
     for (int k = 0; k < 3; ++k) b.displacement[k].store_aligned(c[k]);
     for (std::size_t l = 0; l < count; ++l) h[l]->displacement = Vec3(c[0][l], c[1][l], c[2][l]);
@@ -106,6 +187,16 @@ struct BatchTangential<Mindlin> {
 
 template <class H>
 void BatchTangential<Mindlin>::load(History& b, H* const* h, std::size_t count) {
+#if defined(__AVX512F__)
+  if constexpr (width == 8) {  // one masked load of three doubles per lane, transposed
+    __m256d rows[8];
+    for (std::size_t l = 0; l < 8; ++l) rows[l] = _mm256_maskz_loadu_pd(0x7, h[l < count ? l : 0]->displacement.data());
+    __m512d c[4];
+    transpose4x8(rows, c);
+    for (Eigen::Index k = 0; k < 3; ++k) b.displacement[k] = Batch(c[k]);
+    return;
+  }
+#endif
   for (int k = 0; k < 3; ++k)
     b.displacement[k] = make_batch([&](std::size_t l) { return h[l < count ? l : 0]->displacement[k]; });
 }
@@ -218,58 +309,7 @@ struct BatchResult {
   alignas(64) double torque_j[3][width];
 };
 
-#if defined(__AVX512F__)
-/// 8 x 8 transpose: out[l][c] = r_c[l] (two unpack stages then one cross-lane stage).
-inline void transpose8(__m512d r0, __m512d r1, __m512d r2, __m512d r3, __m512d r4, __m512d r5,
-                       __m512d r6, __m512d r7, __m512d* out) {
-  // a01 = [r0_0 r1_0 r0_2 r1_2 r0_4 r1_4 r0_6 r1_6], b01 = the odd columns, etc.
-  const __m512d a01 = _mm512_unpacklo_pd(r0, r1), b01 = _mm512_unpackhi_pd(r0, r1);
-  const __m512d a23 = _mm512_unpacklo_pd(r2, r3), b23 = _mm512_unpackhi_pd(r2, r3);
-  const __m512d a45 = _mm512_unpacklo_pd(r4, r5), b45 = _mm512_unpackhi_pd(r4, r5);
-  const __m512d a67 = _mm512_unpacklo_pd(r6, r7), b67 = _mm512_unpackhi_pd(r6, r7);
-  // columns (c, c + 2) of rows 0-3: [r0_c r1_c r2_c r3_c | r0_c+2 r1_c+2 r2_c+2 r3_c+2]
-  const __m512i lo = _mm512_setr_epi64(0, 1, 8, 9, 2, 3, 10, 11);
-  const __m512i hi = _mm512_setr_epi64(4, 5, 12, 13, 6, 7, 14, 15);
-  const __m512d c02 = _mm512_permutex2var_pd(a01, lo, a23), c46 = _mm512_permutex2var_pd(a01, hi, a23);
-  const __m512d c13 = _mm512_permutex2var_pd(b01, lo, b23), c57 = _mm512_permutex2var_pd(b01, hi, b23);
-  const __m512d d02 = _mm512_permutex2var_pd(a45, lo, a67), d46 = _mm512_permutex2var_pd(a45, hi, a67);
-  const __m512d d13 = _mm512_permutex2var_pd(b45, lo, b67), d57 = _mm512_permutex2var_pd(b45, hi, b67);
-  // column c = first halves of c.. and d.. ; column c + 2 = second halves
-  const __m512i first = _mm512_setr_epi64(0, 1, 2, 3, 8, 9, 10, 11);
-  const __m512i second = _mm512_setr_epi64(4, 5, 6, 7, 12, 13, 14, 15);
-  out[0] = _mm512_permutex2var_pd(c02, first, d02);
-  out[2] = _mm512_permutex2var_pd(c02, second, d02);
-  out[4] = _mm512_permutex2var_pd(c46, first, d46);
-  out[6] = _mm512_permutex2var_pd(c46, second, d46);
-  out[1] = _mm512_permutex2var_pd(c13, first, d13);
-  out[3] = _mm512_permutex2var_pd(c13, second, d13);
-  out[5] = _mm512_permutex2var_pd(c57, first, d57);
-  out[7] = _mm512_permutex2var_pd(c57, second, d57);
-}
-#endif
 
-/// Packed per-particle kinematics read by the pair kernels, one record of kin_stride doubles
-/// (two cache lines) per particle: x y z r | vx vy vz m | wx wy wz -.
-inline constexpr std::size_t kin_stride = 12;
-/// Accumulation record per particle: fx fy fz tx ty tz - - (one cache line).
-inline constexpr std::size_t acc_stride = 8;
-
-/// Packs the store into `kin` (n records); a worksharing loop inside a parallel region.
-inline void pack_kinematics(const ParticleStore& ps, double* kin) {
-  const std::size_t n = ps.size();
-  const double *x = ps.position.col(0), *y = ps.position.col(1), *z = ps.position.col(2);
-  const double *vx = ps.velocity.col(0), *vy = ps.velocity.col(1), *vz = ps.velocity.col(2);
-  const double *wx = ps.angular_velocity.col(0), *wy = ps.angular_velocity.col(1),
-               *wz = ps.angular_velocity.col(2);
-  const double *r = ps.radius.data(), *m = ps.mass.data();
-  GRANULE_OMP_FOR
-  for (std::size_t i = 0; i < n; ++i) {
-    double* q = kin + kin_stride * i;
-    q[0] = x[i], q[1] = y[i], q[2] = z[i], q[3] = r[i];
-    q[4] = vx[i], q[5] = vy[i], q[6] = vz[i], q[7] = m[i];
-    q[8] = wx[i], q[9] = wy[i], q[10] = wz[i], q[11] = 0.0;
-  }
-}
 
 /// Record offsets (kin_stride * index) of the lanes, for gather().
 struct LaneOffsets {
@@ -296,6 +336,21 @@ inline Batch gather(const double* kin, const LaneOffsets& o, std::size_t f) {
 #endif
 }
 
+#if defined(__AVX512F__) && !defined(GRANULE_NO_HW_GATHER)
+/// The records of eight particles as batches: t[c][l] = field c (x y z r vx vy vz m) and
+/// w[c][l] = wx wy wz (c < 3) of particle idx[l]: one load per record half and two 8 x 8
+/// transposes in place of 11 gathers (gathers are slow on current Intel microcode).
+// always_inline: as a call, the 16 transposed registers go through memory (measured 3 % slower).
+[[gnu::always_inline]] inline void load_records(const double* kin, const Index* idx, __m512d* t, __m512d* w) {
+  static_assert(width == 8 && kin_stride == 12);
+  __m512d a[8];
+  for (std::size_t l = 0; l < 8; ++l) a[l] = _mm512_loadu_pd(kin + kin_stride * idx[l]);
+  transpose8(a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], t);
+  for (std::size_t l = 0; l < 8; ++l) a[l] = _mm512_maskz_loadu_pd(0x07, kin + kin_stride * idx[l] + 8);
+  transpose8(a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], w);
+}
+#endif
+
 /// Geometry of `width` sphere-sphere contacts (lanes' particles ii, jj), as pair_geometry does
 /// for one: n = (x_i - x_j)/|x_i - x_j|, overlap = r_i + r_j - |d|, R* and m* harmonic,
 /// arms r - overlap/2, v_t = v_r - v_n n - (a_i w_i + a_j w_j) x n.
@@ -308,21 +363,9 @@ inline ContactGeometry<Batch> pair_geometry(const double* kin, const Index* ii, 
 #if defined(__AVX512F__) && !defined(GRANULE_NO_HW_GATHER)
   // One load per record half and 8 x 8 transposes instead of 22 gathers (gathers are slow on
   // current Intel microcode; the values are the same).
-  static_assert(width == 8 && kin_stride == 12);
-  __m512d a[8], b[8], ta[8], tb[8];
-  for (std::size_t l = 0; l < 8; ++l) {
-    a[l] = _mm512_loadu_pd(kin + kin_stride * ii[l]);
-    b[l] = _mm512_loadu_pd(kin + kin_stride * jj[l]);
-  }
-  transpose8(a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], ta);  // x y z r vx vy vz m of i
-  transpose8(b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7], tb);
-  for (std::size_t l = 0; l < 8; ++l) {
-    a[l] = _mm512_maskz_loadu_pd(0x07, kin + kin_stride * ii[l] + 8);  // wx wy wz
-    b[l] = _mm512_maskz_loadu_pd(0x07, kin + kin_stride * jj[l] + 8);
-  }
-  __m512d wa[8], wb[8];
-  transpose8(a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], wa);
-  transpose8(b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7], wb);
+  __m512d ta[8], tb[8], wa[8], wb[8];
+  load_records(kin, ii, ta, wa);
+  load_records(kin, jj, tb, wb);
   for (Eigen::Index k = 0; k < 3; ++k) {
     d[k] = Batch(ta[k]) - Batch(tb[k]);
     vr[k] = Batch(ta[4 + k]) - Batch(tb[4 + k]);
@@ -371,16 +414,28 @@ inline ContactGeometry<Batch> wall_geometry(const double* kin, const Index* ii,
                                             const double (&overlap)[width],
                                             const double (&wall_velocity)[3][width], double dt) {
   ContactGeometry<Batch> g;
+  Vec3T<Batch> vr, wi;
+  Batch ri, mi;
+#if defined(__AVX512F__) && !defined(GRANULE_NO_HW_GATHER)
+  __m512d t[8], w[8];
+  load_records(kin, ii, t, w);
+  for (Eigen::Index k = 0; k < 3; ++k) {
+    g.normal[k] = Batch::load_aligned(normal[k]);
+    vr[k] = Batch(t[4 + k]) - Batch::load_aligned(wall_velocity[k]);
+    wi[k] = Batch(w[k]);
+  }
+  ri = Batch(t[3]), mi = Batch(t[7]);
+#else
   LaneOffsets oi;
   lane_offsets(ii, oi);
-  Vec3T<Batch> vr, wi;
   for (std::size_t k = 0; k < 3; ++k) {
     const auto e = static_cast<Eigen::Index>(k);
     g.normal[e] = Batch::load_aligned(normal[k]);
     vr[e] = gather(kin, oi, 4 + k) - Batch::load_aligned(wall_velocity[k]);
     wi[e] = gather(kin, oi, 8 + k);
   }
-  const Batch ri = gather(kin, oi, 3), mi = gather(kin, oi, 7);
+  ri = gather(kin, oi, 3), mi = gather(kin, oi, 7);
+#endif
   g.overlap = Batch::load_aligned(overlap);
   g.r_eff = ri;
   g.m_eff = mi;
@@ -477,6 +532,37 @@ inline void accumulate_batch(double* acc, const Index* ii, const Index* jj, cons
       b[c] -= out.force[c][l];
       a[3 + c] += out.torque_i[c][l];
       b[3 + c] += out.torque_j[c][l];
+    }
+  }
+}
+
+/// Adds the accumulation records of particles [lo, hi) to the force and torque columns
+/// (cols[c][i] += acc[acc_stride i + c], c < 6) and clears the records for the next step. One
+/// add per value, as one particle at a time (the same sums bit for bit); with AVX-512 eight
+/// records at a time are transposed to columns.
+inline void drain_accumulators(double* acc, std::size_t lo, std::size_t hi, double* const* cols) {
+  static_assert(acc_stride == 8);
+  std::size_t i = lo;
+#if defined(__AVX512F__)
+  if constexpr (width == 8) {
+    const __m512d zero = _mm512_setzero_pd();
+    for (; i + 8 <= hi; i += 8) {
+      double* a = acc + acc_stride * i;
+      __m512d c[8];
+      transpose8(_mm512_load_pd(a), _mm512_load_pd(a + 8), _mm512_load_pd(a + 16), _mm512_load_pd(a + 24),
+                 _mm512_load_pd(a + 32), _mm512_load_pd(a + 40), _mm512_load_pd(a + 48),
+                 _mm512_load_pd(a + 56), c);
+      for (std::size_t k = 0; k < 6; ++k)
+        _mm512_storeu_pd(cols[k] + i, _mm512_add_pd(_mm512_loadu_pd(cols[k] + i), c[k]));
+      for (std::size_t l = 0; l < 8; ++l) _mm512_store_pd(a + 8 * l, zero);
+    }
+  }
+#endif
+  for (; i < hi; ++i) {
+    double* q = acc + acc_stride * i;
+    for (std::size_t k = 0; k < 6; ++k) {
+      cols[k][i] += q[k];
+      q[k] = 0.0;
     }
   }
 }
