@@ -313,3 +313,38 @@ TEST_CASE("max_squared_displacement: the largest over the store, any index, NaN 
   ps.position.set(20, ps.position.get(20) + Vec3(0, 0, 2e-3));
   CHECK(max_squared_displacement(ps, x0) == doctest::Approx(4e-6).epsilon(1e-12));
 }
+
+TEST_CASE("threads: CellGrid search and displacement check on 2 and 3 threads = one thread's, exactly") {
+  // The threaded search joins the threads' parts in order: the same list, element by element
+  // (the pair order decides the order of the force sums, so a mere set equality is not enough).
+  FastSim sim(fast_config(1, KernelPolicy::simd, 0));
+  fill_cloud(sim, {.n = 20000, .solid_fraction = 0.3, .seed = 4});
+  const ParticleStore& ps = sim.particles();
+  for (const bool size_aware : {false, true}) {
+    CAPTURE(size_aware);
+    std::vector<PairIndex> one;
+    CellGrid g1;
+    g1.size_aware = size_aware;
+    g1.build(ps, 0.2e-3, one);
+    CHECK(one.size() > 10000);
+    for (const int threads : {2, 3}) {
+      CAPTURE(threads);
+      CellGrid g;
+      g.size_aware = size_aware;
+      g.threads = threads;
+      std::vector<PairIndex> many;
+      g.build(ps, 0.2e-3, many);
+      REQUIRE(many.size() == one.size());
+      CHECK(std::equal(many.begin(), many.end(), one.begin(),
+                       [](const PairIndex& a, const PairIndex& b) { return a.i == b.i && a.j == b.j; }));
+    }
+  }
+  // the threaded maximum (20000 particles: above the size where threads are used)
+  std::vector<double> x0;
+  save_positions(ps, x0);
+  ParticleStore moved = ps;
+  moved.position.set(19999, moved.position.get(19999) + Vec3(0, 3e-4, 0));
+  moved.position.set(12345, moved.position.get(12345) + Vec3(1e-4, 0, 0));
+  for (const int threads : {1, 2, 3})
+    CHECK(max_squared_displacement(moved, x0, threads) == doctest::Approx(9e-8).epsilon(1e-9));
+}

@@ -14,6 +14,7 @@
 #include <granule/core/particles.hpp>
 #include <granule/core/types.hpp>
 #include <granule/neighbour/brute_force.hpp>
+#include <granule/parallel/omp.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -31,6 +32,8 @@ class CellGrid {
   /// Size-aware cells (edge 2 r_mean + skin, reach per particle) instead of uniform cells of
   /// edge 2 r_max + skin. Same pairs; a different order (so round-off-different runs).
   bool size_aware = false;
+  /// Threads for the search (VerletList passes on its own); the list does not depend on it.
+  int threads = 1;
 
   void build(const ParticleStore& ps, double skin, std::vector<PairIndex>& out) {
     out.clear();
@@ -91,14 +94,42 @@ class CellGrid {
     fill_.assign(cell_start_.begin(), cell_start_.end() - 1);
     for (std::size_t i = 0; i < n; ++i) sorted_[fill_[cell_of_[i]]++] = static_cast<Index>(i);
 
-    if (!size_aware) {
-      uniform_pairs(ps, skin, dims, out);
-      return;
-    }
     // Each pair is found once, from the side of the larger particle (equal radii: the lower
     // index): i looks at every j with r_j <= r_i, all within r_i + r_j + skin <= 2 r_i + skin,
-    // i.e. within m = ceil((2 r_i + skin) / h) cells along each axis.
-    for (std::size_t i = 0; i < n; ++i) {
+    // i.e. within m = ceil((2 r_i + skin) / h) cells along each axis. Either search: with
+    // threads > 1 each thread takes a contiguous part of the particles and the parts are joined
+    // in order (the same list as one thread's).
+    const auto search = [&](std::size_t b, std::size_t e, std::vector<PairIndex>& o) {
+      if (size_aware)
+        size_aware_pairs(ps, skin, inv_h, dims, b, e, o);
+      else
+        uniform_pairs(ps, skin, dims, b, e, o);
+    };
+    const int nt = std::max(1, threads);
+    if (nt == 1 || n < 4096) {
+      search(0, n, out);
+      return;
+    }
+    if (parts_.size() < static_cast<std::size_t>(nt)) parts_.resize(static_cast<std::size_t>(nt));
+    parallel::run(nt, [&](int t, int team) {
+      const parallel::Range rg = parallel::split(n, t, team);
+      auto& part = parts_[static_cast<std::size_t>(t)];
+      part.clear();
+      search(rg.begin, rg.end, part);
+    });
+    for (int t = 0; t < nt; ++t) {
+      const auto& part = parts_[static_cast<std::size_t>(t)];
+      out.insert(out.end(), part.begin(), part.end());
+    }
+  }
+
+  /// The size-aware search of particles [begin, end), pairs appended to out in i, cell, then
+  /// candidate order.
+  void size_aware_pairs(const ParticleStore& ps, double skin, double inv_h, const std::int64_t* dims,
+                        std::size_t begin, std::size_t end, std::vector<PairIndex>& out) const {
+    const double* x[3] = {ps.position.col(0), ps.position.col(1), ps.position.col(2)};
+    const double* r = ps.radius.data();
+    for (std::size_t i = begin; i < end; ++i) {
       const std::int64_t c = cell_of_[i];
       const std::int64_t cx = c % dims[0], cy = (c / dims[0]) % dims[1], cz = c / (dims[0] * dims[1]);
       const double reach = (2.0 * r[i] + skin) * inv_h;
@@ -124,12 +155,11 @@ class CellGrid {
   }
 
   /// Uniform cells (edge >= the largest cutoff): the 27 cells around each particle, j > i.
-  void uniform_pairs(const ParticleStore& ps, double skin, const std::int64_t* dims,
-                     std::vector<PairIndex>& out) const {
-    const std::size_t n = ps.size();
+  void uniform_pairs(const ParticleStore& ps, double skin, const std::int64_t* dims, std::size_t begin,
+                     std::size_t end, std::vector<PairIndex>& out) const {
     const double* x[3] = {ps.position.col(0), ps.position.col(1), ps.position.col(2)};
     const double* r = ps.radius.data();
-    for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t i = begin; i < end; ++i) {
       const std::int64_t c = cell_of_[i];
       const std::int64_t cx = c % dims[0], cy = (c / dims[0]) % dims[1], cz = c / (dims[0] * dims[1]);
       for (std::int64_t dz = -1; dz <= 1; ++dz) {
@@ -187,6 +217,7 @@ class CellGrid {
 
   std::vector<std::uint32_t> cell_of_, cell_start_, fill_;
   std::vector<Index> sorted_;
+  std::vector<std::vector<PairIndex>> parts_;  // per-thread parts of the list
   std::vector<PairIndex> pairs_;
 };
 

@@ -22,7 +22,8 @@ class VerletList {
   /// Skin [m]. <= 0 selects the smallest particle radius at the first build.
   double skin = 0.0;
   Inner inner{};
-  /// Threads for the displacement check of every step (a Simulation sets its own count).
+  /// Threads for the displacement check of every step and the inner search (a Simulation sets
+  /// its own count).
   int threads = 1;
 
   VerletList() = default;
@@ -37,6 +38,7 @@ class VerletList {
     if (!needs_rebuild(ps)) return false;
     const std::size_t n = ps.size();
     if (skin <= 0.0 && n > 0) skin = *std::min_element(ps.radius.data(), ps.radius.data() + n);
+    if constexpr (requires { inner.threads = 1; }) inner.threads = threads;
     inner.build(ps, skin, pairs_);
     save_positions(ps, x0_);
     n_built_ = n;

@@ -173,12 +173,13 @@ struct BatchTangential<Mindlin> {
     Vec3T<Batch>& s = h.displacement;
     s += g.tangential_velocity * g.dt;
     s -= s.dot(g.normal) * g.normal;
-    const Batch shear_mag = sqrt_nonneg(s.squaredNorm());
-    const Batch f_shear = fn.kt * shear_mag;
+    // |F_shear| > F_friction compared as squares, and F_friction / |F_shear| as one rsqrt of
+    // (kt |s|)^2: one dependent root-and-divide chain fewer than sqrt then divide
+    const Batch f_shear2 = (fn.kt * fn.kt) * s.squaredNorm();
     const Batch f_friction = p.sliding * abs(fn.total);
     const Vec3T<Batch> spring = -fn.kt * s;
-    const auto sliding = f_shear > f_friction;  // then f_shear > 0
-    const Batch ratio = select(sliding, divide(f_friction, select(sliding, f_shear, Batch(1.0))), Batch(1.0));
+    const auto sliding = f_shear2 > f_friction * f_friction;  // then f_shear2 > 0
+    const Batch ratio = select(sliding, f_friction * rsqrt(select(sliding, f_shear2, Batch(1.0))), Batch(1.0));
     const Batch damping = select(sliding, Batch(0.0), fn.gamma_t);
     s *= ratio;
     return {ratio * spring - damping * g.tangential_velocity};
