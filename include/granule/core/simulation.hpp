@@ -519,17 +519,19 @@ class Simulation {
 
   // ---- force evaluation ------------------------------------------------------------------------
   // Pairs: each step the particles' kinematics are packed into one AoS record per particle
-  // (simd::pack_kinematics: position, radius, velocity, mass, spin in two cache lines) and the
-  // candidate list
-  // is split into nthreads_ contiguous chunks. Each thread
-  //   1. keeps the touching candidates of its chunk (the others lose their history),
+  // (simd/records.hpp: position, radius, velocity, mass, spin in two cache lines; written by
+  // the integrator's drift pass when it has before_force_packed, else by pack_kinematics) and
+  // the candidate list is split into nthreads_ contiguous chunks. Each thread, slice by slice
+  // of its chunk (or of the chunk's near list),
+  //   1. keeps the touching candidates (the others lose their history),
   //   2. evaluates them, simd::width at a time with the batched kernel (KernelPolicy::simd and a
   //      SimdContactModel) or one at a time through Model::evaluate (the scalar reference),
   //   3. accumulates f_i += F, f_j -= F (Newton's third law written out) into its own AoS buffer
   //      (force and torque of a particle in one cache line), which covers only the index range its
   //      chunk touches (narrow after a spatial reorder);
-  // then, particle by particle, F = m g + F_ext + the buffers in thread order. The sums are thus
-  // race-free and, for a given thread count, identical run to run.
+  // then, particle by particle, F = m g + F_ext + the buffers in thread order, clearing the
+  // buffers for the next step. The sums are thus race-free and, for a given thread count,
+  // identical run to run.
   /// One sphere-wall contact found in the current wall's pass, for the batched wall kernel.
   struct WallHit {
     Index i;
