@@ -114,19 +114,31 @@ double stdev(const std::vector<double>& v) {
 TEST_CASE("STL funnel vs analytic funnel: the same discharge rate within run-to-run spread") {
   REQUIRE(std::filesystem::exists(geom + "funnel.stl"));
   const int n = env_int("GRANULE_FUNNEL_N", 300);
-  const int seeds = std::max(2, env_int("GRANULE_FUNNEL_SEEDS", 2));
+  const int seeds = std::max(2, env_int("GRANULE_FUNNEL_SEEDS", 6));
   std::vector<double> q_stl, q_ana;
   for (int s = 0; s < seeds; ++s) {
     q_stl.push_back(discharge(true, 100 + s, n));
     q_ana.push_back(discharge(false, 100 + s, n));
   }
-  const double spread = std::max(stdev(q_stl), stdev(q_ana));
   MESSAGE(n, " particles, ", seeds, " seeds: Q(stl) = ", 1e3 * mean(q_stl), " +- ", 1e3 * stdev(q_stl),
           " g/s, Q(analytic) = ", 1e3 * mean(q_ana), " +- ", 1e3 * stdev(q_ana), " g/s");
   for (int s = 0; s < seeds; ++s) MESSAGE("seed ", s, ": stl ", 1e3 * q_stl[s], " analytic ", 1e3 * q_ana[s], " g/s");
-  // Same flow within the run-to-run spread: the means differ by less than 3 standard errors of
-  // the difference, sqrt(2/seeds) * spread, with a floor of 3 % of the rate for the case where
-  // two seeds happen to agree closely (a small-sample estimate of the spread).
-  const double tol = std::max(3.0 * std::sqrt(2.0 / seeds) * spread, 0.03 * mean(q_ana));
+  // Same flow within the run-to-run spread: a two-sample t test of the means (Welch's statistic
+  // with the pooled variance of equal-size samples, df = 2 (seeds - 1)) at a 0.1 % false-alarm
+  // rate. The discharge of a few hundred spheres is chaotic: any change of round-off gives
+  // another realisation, and with 300 particles seed-to-seed scatter is 5-7 % of Q (measured: 8
+  // seeds, sd 1.6 and 2.3 g/s at Q = 32.5 g/s). A 2-seed version of this test with a 3-sigma
+  // bound on the small-sample spread failed on such a reshuffle (both means 34.5 vs 33.2, spread
+  // 0.35 from two seeds), hence the t quantile and 6 seeds. With 6 seeds the bound is ~13 % of
+  // Q: a wrong orifice (radius off by 5 %: Q ~ (D - k d)^2.5 with D = 9 mm, d = 1 mm, k = 1.5
+  // moves by ~15 %) still fails it; GRANULE_FUNNEL_N=1500 GRANULE_FUNNEL_SEEDS=4 is the tighter
+  // acceptance run.
+  const int df = 2 * (seeds - 1);
+  // two-sided 99.9 % quantiles of Student's t for df = 2, 4, ..., 20; 3.65 up to 30, 3.29 beyond
+  constexpr double t999[] = {31.60, 8.610, 5.959, 5.041, 4.587, 4.318, 4.140, 4.015, 3.922, 3.850};
+  const double t = df <= 20 ? t999[df / 2 - 1] : df <= 30 ? 3.85 : 3.65;
+  const double pooled = std::sqrt(0.5 * (stdev(q_stl) * stdev(q_stl) + stdev(q_ana) * stdev(q_ana)));
+  const double tol = std::max(t * std::sqrt(2.0 / seeds) * pooled, 0.03 * mean(q_ana));
+  MESSAGE("difference ", 1e3 * std::abs(mean(q_stl) - mean(q_ana)), " g/s, bound ", 1e3 * tol, " g/s");
   CHECK(std::abs(mean(q_stl) - mean(q_ana)) < tol);
 }
