@@ -7,6 +7,10 @@
 
 #include <doctest/doctest.h>
 
+#include <algorithm>
+#include <map>
+#include <random>
+#include <set>
 #include <tuple>
 #include <vector>
 
@@ -58,6 +62,55 @@ TEST_CASE("PairContactStore: remap transfers history by particle ids") {
   CHECK(store.key(0).b == 11);
   const auto saved = store.active_entries();
   CHECK(saved.size() == 2);
+}
+
+TEST_CASE("PairContactStore: remap of a large list = a reference map, over repeated rebuilds") {
+  // 3000 particles with scattered ids, random pair lists (dense in ids: hash collisions and long
+  // probe runs happen), about half the contacts active; after each rebuild every pair must carry
+  // exactly the history it had (or none if it was inactive or new), checked against std::map.
+  ParticleStore ps;
+  std::mt19937_64 rng(9);
+  for (std::uint64_t k = 0; k < 3000; ++k)
+    ps.push_back(ParticleId{k * 7919 % 100003}, Vec3(0, 0, 0), Vec3::Zero(), Vec3::Zero(), 1, 1, 0);
+  PairContactStore<Tag> store;
+  std::map<std::pair<std::uint64_t, std::uint64_t>, int> reference;  // active contacts' histories
+  std::vector<PairIndex> list;
+  for (int round = 0; round < 6; ++round) {
+    std::set<std::pair<Index, Index>> chosen;
+    for (const PairIndex& p : list)  // 70 % of the last list survives the rebuild
+      if (rng() % 10 < 7) chosen.insert({p.i, p.j});
+    while (chosen.size() < 8000) {
+      const auto i = static_cast<Index>(rng() % 3000), j = static_cast<Index>(rng() % 3000);
+      if (i == j) continue;
+      chosen.insert(ps.id[i] < ps.id[j] ? std::pair{i, j} : std::pair{j, i});
+    }
+    list.clear();
+    for (const auto& [i, j] : chosen) list.push_back({i, j});
+    std::shuffle(list.begin(), list.end(), rng);
+    store.remap(list, ps);
+    std::size_t carried = 0;
+    for (std::size_t k = 0; k < list.size(); ++k) {
+      const auto key = std::pair{ps.id[list[k].i], ps.id[list[k].j]};
+      const auto it = reference.find(key);
+      CHECK(store.active(k) == (it != reference.end()));
+      if (it != reference.end() && store.active(k)) {
+        CHECK(store.history(k).value == it->second);
+        ++carried;
+      }
+    }
+    if (round > 0) CHECK(carried > 1000);  // ~0.7 x 0.5 x 8000 histories really were carried
+    // new contact states: about half active, with fresh values
+    reference.clear();
+    for (std::size_t k = 0; k < list.size(); ++k) {
+      if (rng() % 2 == 0) {
+        if (store.active(k)) store.release(k);
+        continue;
+      }
+      const int v = static_cast<int>(rng() % 1000000) + 1;
+      store.touch(k).value = v;
+      reference[{ps.id[list[k].i], ps.id[list[k].j]}] = v;
+    }
+  }
 }
 
 TEST_CASE("WallContactStore: carry-over, fresh contacts, discarded passes, removal") {

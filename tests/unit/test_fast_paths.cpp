@@ -348,3 +348,47 @@ TEST_CASE("threads: CellGrid search and displacement check on 2 and 3 threads = 
   for (const int threads : {1, 2, 3})
     CHECK(max_squared_displacement(moved, x0, threads) == doctest::Approx(9e-8).epsilon(1e-9));
 }
+
+TEST_CASE("revolved-wall pre-test keeps every contact of a disk, a cylinder and a cone") {
+  // As for planes: the vectorised pre-test (Simulation::revolved_pretest) may only skip
+  // particles; each contact is decided by the wall's own for_each_contact. Particles are strewn
+  // over and around the three surfaces (touching, grazing, clear), and the Simulation's wall
+  // contact count must equal the direct count exactly.
+  const Disk disk{{0, 0, 0}, {0, 0, 1}, 4e-3};
+  const Cylinder cyl{{0, 0, 0.02}, {0, 0, 1}, 6e-3, 8e-3};
+  const ConeFrustum cone{{0, 0, 0.01}, {0, 0, 1}, 2e-3, 6e-3, pi / 6};
+  for (const int threads : {1, 2}) {
+    CAPTURE(threads);
+    FastSim sim(fast_config(threads, KernelPolicy::simd, 0));
+    const MaterialId m = sim.add_material({.young = 1e7, .poisson = 0.267, .density = 7980});
+    sim.set_pair(m, m, {.restitution = 0.3, .sliding = 0.5, .rolling = 0.5});
+    sim.add_wall(disk, m);
+    sim.add_wall(cyl, m);
+    sim.add_wall(cone, m);
+    std::mt19937_64 rng(13);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    for (int p = 0; p < 6000; ++p) {  // sparse: no pair contacts needed
+      const double phi = 2 * pi * u(rng), rho = 8e-3 * u(rng), h = -1e-3 + 3e-2 * u(rng);
+      sim.add_particle({.position = {rho * std::cos(phi), rho * std::sin(phi), h},
+                        .radius = 2e-4 + 3e-4 * u(rng),
+                        .material = m});
+    }
+    sim.step();
+    // the count of the step's force pass: positions before its drift (v = 0, g dt^2 ~ 1e-10 m:
+    // compare after a second step with dt = 1e-30, which leaves the positions unchanged)
+    sim.set_dt(1e-30);
+    sim.step();
+    const ParticleStore& ps = sim.particles();
+    std::size_t expected = 0;
+    for (std::size_t i = 0; i < ps.size(); ++i) {
+      const auto count = [&](const WallContact&) { ++expected; };
+      disk.for_each_contact(ps.position.get(i), ps.radius[i], count);
+      cyl.for_each_contact(ps.position.get(i), ps.radius[i], count);
+      ConeFrustum c = cone;
+      c.prepare();
+      c.for_each_contact(ps.position.get(i), ps.radius[i], count);
+    }
+    CHECK(expected > 200);
+    CHECK(sim.wall_contact_count() == expected);
+  }
+}

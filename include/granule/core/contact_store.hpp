@@ -2,8 +2,8 @@
 #pragma once
 // Per-contact history.
 // PairContactStore<H>: history parallel to the neighbour pair list; on a list rebuild it is
-//   transferred by particle-id key (a sorted merge, as LAMMPS fix neigh/history transfers), so it
-//   survives rebuilds and reorders. Pairs are ordered with id(i) < id(j), so the frame of an
+//   transferred by particle-id key (a hash lookup; LAMMPS fix neigh/history likewise matches
+//   partners by atom tag), so it survives rebuilds and reorders. Pairs are ordered with id(i) < id(j), so the frame of an
 //   oriented history (Mindlin's displacement) never flips.
 // WallContactStore<H>: history of sphere-wall contacts kept sorted by (wall slot, particle index,
 //   key); the wall loop visits contacts in that same order, so each step is one linear merge.
@@ -32,12 +32,23 @@ class PairContactStore {
     H history;
   };
 
-  /// Transfers history to a new pair list.
+  /// Transfers history to a new pair list: the active entries go into an open-addressing hash
+  /// table keyed by the pair's ids, each new pair looks its key up (expected O(1); a sort and a
+  /// binary search per pair before, measured slower at list builds).
   void remap(std::span<const PairIndex> pairs, const ParticleStore& ps) {
     saved_.clear();
     for (std::size_t k = 0; k < keys_.size(); ++k)
       if (active_[k]) saved_.push_back({keys_[k], hist_[k]});
-    std::sort(saved_.begin(), saved_.end(), [](const Saved& x, const Saved& y) { return x.key < y.key; });
+    std::size_t cap = 16;
+    while (cap < 2 * saved_.size()) cap *= 2;  // load factor <= 1/2
+    const std::size_t mask = cap - 1;
+    if (table_.capacity() < cap) table_.reserve(std::max(cap, 2 * table_.capacity()));
+    table_.assign(cap, empty_slot);
+    for (std::size_t q = 0; q < saved_.size(); ++q) {
+      std::size_t h = slot_of(saved_[q].key) & mask;
+      while (table_[h] != empty_slot) h = (h + 1) & mask;
+      table_[h] = static_cast<std::uint32_t>(q);
+    }
     const std::size_t m = pairs.size();
     keys_.resize(m);
     hist_.resize(m);
@@ -45,14 +56,16 @@ class PairContactStore {
     for (std::size_t k = 0; k < m; ++k) {
       const Key key{ps.id[pairs[k].i], ps.id[pairs[k].j]};
       keys_[k] = key;
-      auto it = std::lower_bound(saved_.begin(), saved_.end(), key,
-                                 [](const Saved& s, const Key& q) { return s.key < q; });
-      if (it != saved_.end() && it->key == key) {
-        hist_[k] = it->history;
-        active_[k] = 1;
-      } else {
-        hist_[k] = H{};
-        active_[k] = 0;
+      hist_[k] = H{};
+      active_[k] = 0;
+      if (saved_.empty()) continue;
+      for (std::size_t h = slot_of(key) & mask; table_[h] != empty_slot; h = (h + 1) & mask) {
+        const Saved& e = saved_[table_[h]];
+        if (e.key == key) {
+          hist_[k] = e.history;
+          active_[k] = 1;
+          break;
+        }
       }
     }
   }
@@ -97,7 +110,16 @@ class PairContactStore {
   std::vector<Key> keys_;
   std::vector<H> hist_;
   std::vector<std::uint8_t> active_;
+  static constexpr std::uint32_t empty_slot = 0xffffffffu;
+  /// Hash of a key (a multiplicative mix of the two ids; the low bits index the table).
+  static std::size_t slot_of(const Key& k) {
+    std::uint64_t h = k.a * 0x9e3779b97f4a7c15ull ^ (k.b + 0x632be59bd9b4e019ull) * 0xbf58476d1ce4e5b9ull;
+    h ^= h >> 31;
+    return static_cast<std::size_t>(h);
+  }
+
   std::vector<Saved> saved_;
+  std::vector<std::uint32_t> table_;  // remap's hash table: indices into saved_
 };
 
 template <class H>

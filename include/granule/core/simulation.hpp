@@ -563,6 +563,7 @@ class Simulation {
     if (nt != chunk_threads_) chunks_stale_ = true;
     if constexpr (Commit) update_near_state(n);
     near_wall_.resize(n);
+    near_revolved_.resize(n);
     wall_hist_.begin(nt);
     parallel::run(nt, [&](int t, int team) {
       pair_forces<Commit>(t, team, n);
@@ -821,6 +822,42 @@ class Simulation {
       flag[i] = static_cast<std::uint8_t>(mask);
     }
   }
+  /// near_revolved_[i] = 1 for particles [lo, hi) that may touch the surface swept by the
+  /// meridian segment sg: the point-segment distance of detail::revolved_segment_contact,
+  /// vectorised (a multiplication by 1/|segment|^2 instead of the division), compared with
+  /// r_i plus a margin far above the round-off of the two ways of computing it.
+  void revolved_pretest(const detail::MeridianSegment& sg, std::size_t lo, std::size_t hi) {
+    using B = simd::Batch;
+    constexpr std::size_t W = simd::width;
+    const double *x = ps_.position.col(0), *y = ps_.position.col(1), *z = ps_.position.col(2);
+    const double* rad = ps_.radius.data();
+    std::uint8_t* flag = near_revolved_.data();
+    const double sr = sg.rho1 - sg.rho0, sh = sg.h1 - sg.h0, len2 = sr * sr + sh * sh;
+    const double inv_len2 = len2 > 0.0 ? 1.0 / len2 : 0.0;
+    const double scale = std::abs(sg.rho0) + std::abs(sg.rho1) + std::abs(sg.h0) + std::abs(sg.h1);
+    const double hmin = std::min(sg.h0, sg.h1), hmax = std::max(sg.h0, sg.h1);
+    const auto test = [&](auto xi, auto yi, auto zi, auto ri) {
+      using std::sqrt, xsimd::sqrt, std::abs, xsimd::abs, std::min, xsimd::min, std::max, xsimd::max;
+      using T = decltype(xi);
+      const T dx = xi - sg.origin.x(), dy = yi - sg.origin.y(), dz = zi - sg.origin.z();
+      const T hp = dx * sg.axis.x() + dy * sg.axis.y() + dz * sg.axis.z();
+      const T rx = dx - hp * sg.axis.x(), ry = dy - hp * sg.axis.y(), rz = dz - hp * sg.axis.z();
+      const T rho = sqrt(rx * rx + ry * ry + rz * rz);
+      const T t = min(max(((rho - sg.rho0) * sr + (hp - sg.h0) * sh) * inv_len2, T(0.0)), T(1.0));
+      const T er = rho - (sg.rho0 + t * sr), eh = hp - (sg.h0 + t * sh);
+      const T reach = ri + 1e-9 * (abs(dx) + abs(dy) + abs(dz) + ri + scale);
+      return (er * er + eh * eh < reach * reach) && (hp + reach >= hmin) && (hp - reach <= hmax);
+    };
+    std::size_t i = lo;
+    for (; i + W <= hi; i += W) {
+      const auto hit = test(B::load_unaligned(x + i), B::load_unaligned(y + i), B::load_unaligned(z + i),
+                            B::load_unaligned(rad + i));
+      alignas(64) double f[W];
+      xsimd::select(hit, B(1.0), B(0.0)).store_aligned(f);
+      for (std::size_t l = 0; l < W; ++l) flag[i + l] = f[l] != 0.0 ? 1 : 0;
+    }
+    for (; i < hi; ++i) flag[i] = test(x[i], y[i], z[i], rad[i]) ? 1 : 0;
+  }
   void plane_pretest(const PlaneTest* pl, int np, std::size_t lo, std::size_t hi) {
     switch (np) {
       case 0: return;
@@ -871,26 +908,33 @@ class Simulation {
           sc.wall_hits[hits++] = hit;
         });
       };
-      bool tested = false;
-      if constexpr (std::is_same_v<std::remove_cvref_t<decltype(wall)>, Plane>) {
-        const int p = plane_no++;
-        if (p < 8) {  // the flagged particles, then the plane's own exact test
-          tested = true;
-          const std::uint8_t* flag = near_wall_.data();
-          const std::uint8_t bit = static_cast<std::uint8_t>(1u << p);
-          const std::uint64_t bits = 0x0101010101010101ull * bit;
-          const std::size_t lo = range.begin, hi = range.end;
-          std::size_t i = lo;
-          for (; i + 8 <= hi; i += 8) {  // skip eight clear flags at a time (most particles)
-            std::uint64_t word;
-            std::memcpy(&word, flag + i, 8);
-            if ((word & bits) == 0) continue;
-            for (std::size_t l = i; l < i + 8; ++l)
-              if (flag[l] & bit) visit(l);
-          }
-          for (; i < hi; ++i)
-            if (flag[i] & bit) visit(i);
+      // the particles whose flag has `bit`, then the wall's own exact test
+      const auto visit_flagged = [&](const std::uint8_t* flag, std::uint8_t bit) {
+        const std::uint64_t bits = 0x0101010101010101ull * bit;
+        const std::size_t lo = range.begin, hi = range.end;
+        std::size_t i = lo;
+        for (; i + 8 <= hi; i += 8) {  // skip eight clear flags at a time (most particles)
+          std::uint64_t word;
+          std::memcpy(&word, flag + i, 8);
+          if ((word & bits) == 0) continue;
+          for (std::size_t l = i; l < i + 8; ++l)
+            if (flag[l] & bit) visit(l);
         }
+        for (; i < hi; ++i)
+          if (flag[i] & bit) visit(i);
+      };
+      bool tested = false;
+      using WallType = std::remove_cvref_t<decltype(wall)>;
+      if constexpr (std::is_same_v<WallType, Plane>) {
+        const int p = plane_no++;
+        if (p < 8) {
+          tested = true;
+          visit_flagged(near_wall_.data(), static_cast<std::uint8_t>(1u << p));
+        }
+      } else if constexpr (requires { wall.meridian_segment(); }) {
+        tested = true;  // disks, cylinders, cone frusta
+        revolved_pretest(wall.meridian_segment(), range.begin, range.end);
+        visit_flagged(near_revolved_.data(), 1);
       }
       if (!tested) {  // walls without a pre-test (and planes beyond the eighth)
         for (std::size_t i = range.begin; i < range.end; ++i) visit(i);
@@ -983,7 +1027,8 @@ class Simulation {
   std::vector<ThreadScratch> scratch_;
   aligned_vector<double> kin_;  // simd::kin_stride doubles per particle, packed each step
   bool kin_packed_ = false;     // kin_ holds the current state (written by the integrator's drift)
-  std::vector<std::uint8_t> near_wall_;  // plane pre-test flags
+  std::vector<std::uint8_t> near_wall_;
+  std::vector<std::uint8_t> near_revolved_;  // the current revolved wall's pre-test flags  // plane pre-test flags
   SpatialOrder order_;
 };
 

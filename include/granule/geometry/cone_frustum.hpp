@@ -23,7 +23,13 @@ struct ConeFrustum {
   double large_radius = 0.0;      ///< top radius [m]
   double half_angle = 0.0;        ///< angle between surface and axis [rad], in (0, pi/2)
 
-  double height() const { return (large_radius - small_radius) / std::tan(half_angle); }
+  /// The height as prepare() left it (a tangent per contact test cost 5 % of a Hall-flow run),
+  /// recomputed if the shape was changed since or never prepared.
+  double height() const {
+    if (half_angle == prepared_[0] && small_radius == prepared_[1] && large_radius == prepared_[2])
+      return prepared_[3];
+    return (large_radius - small_radius) / std::tan(half_angle);
+  }
   void prepare() {
     axis.normalize();
     if (!(half_angle > 0.0 && half_angle < pi / 2))
@@ -31,11 +37,35 @@ struct ConeFrustum {
     if (!(small_radius >= 0.0 && large_radius > small_radius))
       throw InputError("large_radius", detail::to_text(large_radius),
                        "a cone frustum needs 0 <= small_radius < large_radius");
+    prepared_[0] = half_angle, prepared_[1] = small_radius, prepared_[2] = large_radius;
+    prepared_[3] = (large_radius - small_radius) / std::tan(half_angle);
+  }
+  /// Checkpoints hold the five parameters only (the bytes of the struct before the cache was
+  /// added); reading restores the cache from them as prepare() computed it.
+  template <class W>
+  void write_state(W& w) const {
+    for (int k = 0; k < 3; ++k) w.put(apex_side[k]);
+    for (int k = 0; k < 3; ++k) w.put(axis[k]);
+    w.put(small_radius), w.put(large_radius), w.put(half_angle);
+  }
+  template <class R>
+  void read_state(R& r) {
+    for (int k = 0; k < 3; ++k) r.get(apex_side[k]);
+    for (int k = 0; k < 3; ++k) r.get(axis[k]);
+    r.get(small_radius), r.get(large_radius), r.get(half_angle);
+    prepared_[0] = half_angle, prepared_[1] = small_radius, prepared_[2] = large_radius;
+    prepared_[3] = (large_radius - small_radius) / std::tan(half_angle);
+  }
+
+  /// half_angle, small_radius, large_radius at prepare() and the height then (not a parameter).
+  double prepared_[4] = {std::nan(""), std::nan(""), std::nan(""), 0.0};
+  detail::MeridianSegment meridian_segment() const {
+    return {apex_side, axis, small_radius, 0.0, large_radius, height()};
   }
   template <class F>
   void for_each_contact(const Vec3& c, double r, F&& emit) const {
-    if (auto k = detail::revolved_segment_contact(apex_side, axis, small_radius, 0.0,
-                                                  large_radius, height(), c, r))
+    const detail::MeridianSegment s = meridian_segment();
+    if (auto k = detail::revolved_segment_contact(s.origin, s.axis, s.rho0, s.h0, s.rho1, s.h1, c, r))
       emit(*k);
   }
 };

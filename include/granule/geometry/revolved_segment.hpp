@@ -21,6 +21,13 @@ inline Vec3 any_perpendicular(const Vec3& a) {
   return (t - t.dot(a) * a).normalized();
 }
 
+/// The segment a revolved wall sweeps: (rho0, h0)-(rho1, h1) in the meridian plane of the axis
+/// through `origin` along the unit `axis` (what Simulation's vectorised pre-test reads).
+struct MeridianSegment {
+  Vec3 origin, axis;
+  double rho0, h0, rho1, h1;
+};
+
 /// Segment (rho0, h0)-(rho1, h1) in the meridian plane of the axis through `origin` along the
 /// unit vector `axis`. Returns the contact if the sphere overlaps the surface.
 inline std::optional<WallContact> revolved_segment_contact(const Vec3& origin, const Vec3& axis,
@@ -29,10 +36,10 @@ inline std::optional<WallContact> revolved_segment_contact(const Vec3& origin, c
                                                            double radius) {
   const Vec3 d = centre - origin;
   const double hp = d.dot(axis);
+  // quick rejection on height (before the root below)
+  if (hp + radius < std::min(h0, h1) || hp - radius > std::max(h0, h1)) return std::nullopt;
   const Vec3 radial = d - hp * axis;
   const double rhop = radial.norm();
-  // quick rejection on height
-  if (hp + radius < std::min(h0, h1) || hp - radius > std::max(h0, h1)) return std::nullopt;
   const Vec3 e_rho = rhop > 1e-300 ? Vec3(radial / rhop) : any_perpendicular(axis);
   const double sr = rho1 - rho0, sh = h1 - h0;
   const double len2 = sr * sr + sh * sh;
