@@ -3,8 +3,8 @@
 // Per-contact history.
 // PairContactStore<H>: history parallel to the neighbour pair list; on a list rebuild it is
 //   transferred by particle-id key (a hash lookup; LAMMPS fix neigh/history likewise matches
-//   partners by atom tag), so it survives rebuilds and reorders. Pairs are ordered with id(i) < id(j), so the frame of an
-//   oriented history (Mindlin's displacement) never flips.
+//   partners by atom tag), so it survives rebuilds and reorders. Pairs are ordered with
+//   id(i) < id(j), so the frame of an oriented history (Mindlin's displacement) never flips.
 // WallContactStore<H>: history of sphere-wall contacts kept sorted by (wall slot, particle index,
 //   key); the wall loop visits contacts in that same order, so each step is one linear merge.
 //   Contacts that end lose their history, as in LIGGGHTS.

@@ -9,10 +9,10 @@
 #include <granule/parallel/omp.hpp>
 #include <granule/simd/batch.hpp>
 
+#include <algorithm>
 #include <cstdint>
 #include <span>
 #include <type_traits>
-#include <algorithm>
 #include <vector>
 
 namespace granule {
@@ -142,9 +142,8 @@ inline void save_positions(const ParticleStore& ps, std::vector<double>& x0) {
   x0.resize(3 * n);
   for (int k = 0; k < 3; ++k) std::copy_n(ps.position.col(k), n, x0.data() + static_cast<std::size_t>(k) * n);
 }
-/// Largest squared displacement of any particle since save_positions() (a NaN position is
-/// skipped: the divergence guards report it).
-/// The same over particles [begin, end) (x0 saved for the whole store).
+/// Largest squared displacement of particles [begin, end) since save_positions() (x0 saved for
+/// the whole store; a NaN position is skipped: the divergence guards report it).
 inline double max_squared_displacement(const ParticleStore& ps, const std::vector<double>& x0,
                                        std::size_t begin, std::size_t end) {
   using B = simd::Batch;
@@ -172,6 +171,7 @@ inline double max_squared_displacement(const ParticleStore& ps, const std::vecto
   }
   return worst;
 }
+/// The same over the whole store.
 inline double max_squared_displacement(const ParticleStore& ps, const std::vector<double>& x0) {
   return max_squared_displacement(ps, x0, 0, ps.size());
 }

@@ -822,6 +822,19 @@ class Simulation {
       flag[i] = static_cast<std::uint8_t>(mask);
     }
   }
+  void plane_pretest(const PlaneTest* pl, int np, std::size_t lo, std::size_t hi) {
+    switch (np) {
+      case 0: return;
+      case 1: return plane_masks<1>(pl, lo, hi);
+      case 2: return plane_masks<2>(pl, lo, hi);
+      case 3: return plane_masks<3>(pl, lo, hi);
+      case 4: return plane_masks<4>(pl, lo, hi);
+      case 5: return plane_masks<5>(pl, lo, hi);
+      case 6: return plane_masks<6>(pl, lo, hi);
+      case 7: return plane_masks<7>(pl, lo, hi);
+      default: return plane_masks<8>(pl, lo, hi);
+    }
+  }
   /// near_revolved_[i] = 1 for particles [lo, hi) that may touch the surface swept by the
   /// meridian segment sg: the point-segment distance of detail::revolved_segment_contact,
   /// vectorised (a multiplication by 1/|segment|^2 instead of the division), compared with
@@ -857,19 +870,6 @@ class Simulation {
       for (std::size_t l = 0; l < W; ++l) flag[i + l] = f[l] != 0.0 ? 1 : 0;
     }
     for (; i < hi; ++i) flag[i] = test(x[i], y[i], z[i], rad[i]) ? 1 : 0;
-  }
-  void plane_pretest(const PlaneTest* pl, int np, std::size_t lo, std::size_t hi) {
-    switch (np) {
-      case 0: return;
-      case 1: return plane_masks<1>(pl, lo, hi);
-      case 2: return plane_masks<2>(pl, lo, hi);
-      case 3: return plane_masks<3>(pl, lo, hi);
-      case 4: return plane_masks<4>(pl, lo, hi);
-      case 5: return plane_masks<5>(pl, lo, hi);
-      case 6: return plane_masks<6>(pl, lo, hi);
-      case 7: return plane_masks<7>(pl, lo, hi);
-      default: return plane_masks<8>(pl, lo, hi);
-    }
   }
 
   template <bool Commit>
@@ -1027,8 +1027,8 @@ class Simulation {
   std::vector<ThreadScratch> scratch_;
   aligned_vector<double> kin_;  // simd::kin_stride doubles per particle, packed each step
   bool kin_packed_ = false;     // kin_ holds the current state (written by the integrator's drift)
-  std::vector<std::uint8_t> near_wall_;
-  std::vector<std::uint8_t> near_revolved_;  // the current revolved wall's pre-test flags  // plane pre-test flags
+  std::vector<std::uint8_t> near_wall_;      // plane pre-test flags (bit p: the p-th plane)
+  std::vector<std::uint8_t> near_revolved_;  // the current revolved wall's pre-test flags
   SpatialOrder order_;
 };
 

@@ -30,6 +30,11 @@ struct ConeFrustum {
       return prepared_[3];
     return (large_radius - small_radius) / std::tan(half_angle);
   }
+  /// Records the current shape and its height for height().
+  void cache_height() {
+    prepared_[0] = half_angle, prepared_[1] = small_radius, prepared_[2] = large_radius;
+    prepared_[3] = (large_radius - small_radius) / std::tan(half_angle);
+  }
   void prepare() {
     axis.normalize();
     if (!(half_angle > 0.0 && half_angle < pi / 2))
@@ -37,8 +42,7 @@ struct ConeFrustum {
     if (!(small_radius >= 0.0 && large_radius > small_radius))
       throw InputError("large_radius", detail::to_text(large_radius),
                        "a cone frustum needs 0 <= small_radius < large_radius");
-    prepared_[0] = half_angle, prepared_[1] = small_radius, prepared_[2] = large_radius;
-    prepared_[3] = (large_radius - small_radius) / std::tan(half_angle);
+    cache_height();
   }
   /// Checkpoints hold the five parameters only (the bytes of the struct before the cache was
   /// added); reading restores the cache from them as prepare() computed it.
@@ -53,8 +57,7 @@ struct ConeFrustum {
     for (int k = 0; k < 3; ++k) r.get(apex_side[k]);
     for (int k = 0; k < 3; ++k) r.get(axis[k]);
     r.get(small_radius), r.get(large_radius), r.get(half_angle);
-    prepared_[0] = half_angle, prepared_[1] = small_radius, prepared_[2] = large_radius;
-    prepared_[3] = (large_radius - small_radius) / std::tan(half_angle);
+    cache_height();
   }
 
   /// half_angle, small_radius, large_radius at prepare() and the height then (not a parameter).
@@ -64,8 +67,7 @@ struct ConeFrustum {
   }
   template <class F>
   void for_each_contact(const Vec3& c, double r, F&& emit) const {
-    const detail::MeridianSegment s = meridian_segment();
-    if (auto k = detail::revolved_segment_contact(s.origin, s.axis, s.rho0, s.h0, s.rho1, s.h1, c, r))
+    if (auto k = detail::revolved_segment_contact(meridian_segment(), c, r))
       emit(*k);
   }
 };

@@ -22,8 +22,7 @@ struct Cylinder {
   detail::MeridianSegment meridian_segment() const { return {base, axis, radius, 0.0, radius, length}; }
   template <class F>
   void for_each_contact(const Vec3& c, double r, F&& emit) const {
-    const detail::MeridianSegment s = meridian_segment();
-    if (auto k = detail::revolved_segment_contact(s.origin, s.axis, s.rho0, s.h0, s.rho1, s.h1, c, r))
+    if (auto k = detail::revolved_segment_contact(meridian_segment(), c, r))
       emit(*k);
   }
 };

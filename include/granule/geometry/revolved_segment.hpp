@@ -63,4 +63,10 @@ inline std::optional<WallContact> revolved_segment_contact(const Vec3& origin, c
   return c;
 }
 
+/// The same for a wall's meridian segment.
+inline std::optional<WallContact> revolved_segment_contact(const MeridianSegment& s, const Vec3& centre,
+                                                           double radius) {
+  return revolved_segment_contact(s.origin, s.axis, s.rho0, s.h0, s.rho1, s.h1, centre, radius);
+}
+
 }  // namespace granule::detail

@@ -4,17 +4,16 @@
 // single-threaded run) when the translation unit is built without OpenMP. Loops marked with
 // GRANULE_OMP_FOR are orphaned worksharing loops: inside a parallel region they split the
 // iterations over the team (static schedule, so a given thread count always gives the same
-// split), outside one the calling thread runs them all.
+// split), outside one the calling thread runs them all. GRANULE_SIMD marks a loop for
+// vectorisation only (no worksharing).
 #if defined(_OPENMP)
 #include <omp.h>
 #define GRANULE_PRAGMA(x) _Pragma(#x)
 #define GRANULE_OMP_FOR GRANULE_PRAGMA(omp for schedule(static))
-#define GRANULE_OMP_FOR_SIMD GRANULE_PRAGMA(omp for simd schedule(static))
 #define GRANULE_OMP_BARRIER GRANULE_PRAGMA(omp barrier)
 #define GRANULE_SIMD GRANULE_PRAGMA(omp simd)
 #else
 #define GRANULE_OMP_FOR
-#define GRANULE_OMP_FOR_SIMD _Pragma("GCC ivdep")
 #define GRANULE_OMP_BARRIER
 #define GRANULE_SIMD _Pragma("GCC ivdep")
 #endif

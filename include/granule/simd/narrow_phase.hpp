@@ -4,7 +4,8 @@
 // (|x_i - x_j| < r_i + r_j), compacted into a list of candidate numbers. Branch-free: about half
 // the candidates of a dense bed touch, so a branch on it would be mispredicted. With AVX-512 the
 // test runs 8 candidates at a time (loads of the packed records transposed to batches,
-// compress-store of the touching ones); otherwise one at a time. Both give the same list (same comparison, same order).
+// compress-store of the touching ones); otherwise one at a time. Both give the same list (same
+// comparison, same order).
 //
 // The same test with a margin (|x_i - x_j| < r_i + r_j + margin) builds the near list the
 // Simulation keeps between Verlet-list builds (see Simulation::pair_forces): a margin of 0 is
