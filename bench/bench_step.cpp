@@ -3,7 +3,9 @@
 // VerletList<CellGrid> skin 0.2 mm, dt 5e-6 s) on settled polydisperse beds of N = 10k, 50k and
 // 200k particles, 1 thread and all threads. Counters: us_per_particle_step (wall time / (N x
 // steps): the cost growth with N), contacts per particle, mem_mib (resident memory the
-// simulation added), peak_mib (process VmHWM so far). One iteration = one step.
+// simulation added), peak_mib (process VmHWM so far). One iteration = `run(10)`, ten steps (how
+// a program runs many steps; run(n) defers each inner step's second half kick into the next
+// step's pass, which a loop of step() calls cannot).
 #include "bench_support.hpp"
 
 #include <benchmark/benchmark.h>
@@ -21,19 +23,21 @@ static void BM_Step(benchmark::State& state) {
   fill(sim, d);
   sim.run(5);  // set-up and warm-up outside the timing
   const std::size_t builds0 = sim.search().builds();
-  for (auto _ : state) sim.step();
+  constexpr std::uint64_t steps_per_iteration = 10;
+  for (auto _ : state) sim.run(steps_per_iteration);
+  const double steps = static_cast<double>(state.iterations() * steps_per_iteration);
   state.counters["builds_per_1000_steps"] =
-      1000.0 * static_cast<double>(sim.search().builds() - builds0) / static_cast<double>(state.iterations());
+      1000.0 * static_cast<double>(sim.search().builds() - builds0) / steps;
   state.counters["candidates_per_particle"] =
       static_cast<double>(sim.search().pairs().size()) / static_cast<double>(sim.size());
   const double np = static_cast<double>(sim.size());
   state.counters["us_per_particle_step"] = benchmark::Counter(
-      np * static_cast<double>(state.iterations()) * 1e-6,
+      np * steps * 1e-6,
       benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
   state.counters["contacts_per_particle"] = 2.0 * static_cast<double>(sim.pair_contact_count()) / np;
   state.counters["mem_mib"] = proc_mib("VmRSS:") - rss0;
   state.counters["peak_mib"] = proc_mib("VmHWM:");
-  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(sim.size()));
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(steps_per_iteration * sim.size()));
   state.SetLabel(std::string(synthetic ? "synthetic" : "settle-box") + " threads=" +
                  std::to_string(parallel::resolve_threads(threads)));
 }

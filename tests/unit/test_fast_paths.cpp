@@ -15,6 +15,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <stdexcept>
 #include <string_view>
 
 using namespace granule;
@@ -292,6 +294,167 @@ TEST_CASE("fused step: byte-identical to an integrator without the fused pass, w
     CHECK(fused.pair_contact_count() == plain.pair_contact_count());
     CHECK(state_bytes(fused) == state_bytes(plain));
   }
+}
+
+TEST_CASE("deferred kick and drift bound: run(n) = n x step() = exact displacement checks, byte for byte") {
+  // run(n) leaves the second half kick of its inner steps to the next step's fused pass, and
+  // the fused pass's drift extent lets the Verlet list and the near lists skip their
+  // displacement checks while the bound is below the threshold. Neither may change anything:
+  // the same state, bit for bit, and the same list builds as step() by step() with an
+  // integrator that has no fused pass (every check measured). A small skin (several Verlet and
+  // near-list builds in 150 steps) and reorders make the bound decide many steps.
+  using PlainSim = Simulation<FastModel, PlainVerlet, VerletList<CellGrid>>;
+  const CloudOptions o{.n = 3000, .solid_fraction = 0.45, .seed = 5};
+  for (const int threads : {1, 2}) {
+    for (const std::uint32_t guard : {0u, 7u}) {  // guard steps are observed: not deferred
+      CAPTURE(threads);
+      CAPTURE(guard);
+      Config c = fast_config(threads, KernelPolicy::simd, 2);
+      c.guard_every = guard;
+      c.max_overlap_fraction = 10.0;  // an overlapping start: the guard runs but must not trip
+      FastSim chunked(c, settle_box_model(), {}, VerletList<CellGrid>(0.05e-3));
+      FastSim stepped(c, settle_box_model(), {}, VerletList<CellGrid>(0.05e-3));
+      PlainSim plain(c, settle_box_model(), {}, VerletList<CellGrid>(0.05e-3));
+      fill_cloud(chunked, o);
+      fill_cloud(stepped, o);
+      fill_cloud(plain, o);
+      for (const std::uint64_t n : {37u, 1u, 50u, 62u}) chunked.run(n);
+      for (int k = 0; k < 150; ++k) stepped.step();
+      for (int k = 0; k < 150; ++k) plain.step();
+      CHECK(plain.search().builds() >= 5);
+      CHECK(plain.near_list_builds() >= 10);
+      CHECK(chunked.search().builds() == plain.search().builds());
+      CHECK(stepped.search().builds() == plain.search().builds());
+      CHECK(chunked.near_list_builds() == plain.near_list_builds());
+      CHECK(stepped.near_list_builds() == plain.near_list_builds());
+      CHECK(state_bytes(stepped) == state_bytes(plain));
+      CHECK(state_bytes(chunked) == state_bytes(plain));
+    }
+  }
+}
+
+TEST_CASE("deferred kick: domain removals and observers see whole steps") {
+  // With a domain, every step's end is observed (a removed particle's velocity is recorded):
+  // run(n) then kicks every step, and lost_particles() holds the same records as step() by
+  // step(). Without one, an observer of run(n, f) sees whole steps, and a run(n) between
+  // observations leaves none deferred.
+  const CloudOptions o{.n = 1200, .solid_fraction = 0.3, .seed = 9};
+  FastSim a(fast_config(1, KernelPolicy::simd, 0), settle_box_model(), {}, VerletList<CellGrid>(0.1e-3));
+  FastSim b(fast_config(1, KernelPolicy::simd, 0), settle_box_model(), {}, VerletList<CellGrid>(0.1e-3));
+  const double side = fill_cloud(a, o);
+  fill_cloud(b, o);
+  for (FastSim* s : {&a, &b}) {
+    for (std::uint64_t p = 0; p < 40; ++p)  // fired upwards out of the domain's top
+      s->set_velocity(ParticleId{p}, Vec3(0.0, 0.0, 40.0));
+    s->set_domain({.lo = Vec3(-side, -side, -side), .hi = Vec3(2 * side, 2 * side, 1.02 * side)});
+  }
+  a.run(30);
+  for (int k = 0; k < 30; ++k) b.step();
+  REQUIRE(a.lost_particles().size() == b.lost_particles().size());
+  CHECK(a.lost_particles().size() >= 5);
+  for (std::size_t k = 0; k < a.lost_particles().size(); ++k) {
+    CHECK(a.lost_particles()[k].id == b.lost_particles()[k].id);
+    CHECK(a.lost_particles()[k].velocity == b.lost_particles()[k].velocity);
+  }
+  CHECK(state_bytes(a) == state_bytes(b));
+  FastSim c(fast_config(1, KernelPolicy::simd, 0), settle_box_model(), {}, VerletList<CellGrid>(0.1e-3));
+  FastSim d(fast_config(1, KernelPolicy::simd, 0), settle_box_model(), {}, VerletList<CellGrid>(0.1e-3));
+  fill_cloud(c, o);
+  fill_cloud(d, o);
+  std::vector<Vec3> vc, vd;
+  c.run(10, [&](const FastSim& s) { vc.push_back(s.velocity(ParticleId{3})); });
+  c.run(15);
+  vc.push_back(c.velocity(ParticleId{3}));
+  for (int k = 0; k < 25; ++k) {
+    d.step();
+    if (k < 10 || k == 24) vd.push_back(d.velocity(ParticleId{3}));
+  }
+  CHECK(vc == vd);
+  CHECK(state_bytes(c) == state_bytes(d));
+}
+
+TEST_CASE("VerletList::update with a motion bound rebuilds exactly when the measured check does") {
+  ParticleStore ps;
+  for (std::uint64_t p = 0; p < 50; ++p)
+    ps.push_back(ParticleId{p}, Vec3(0.01 * static_cast<double>(p % 10), 0.01 * static_cast<double>(p / 10), 0),
+                 Vec3::Zero(), Vec3::Zero(), 0.004, 1.0, 0);
+  const double skin = 1e-3;
+  VerletList<BruteForce> v(skin);
+  double moved = 123.0;
+  CHECK(v.update(ps, moved));  // the first build
+  CHECK(moved == 0.0);
+  // a bound below skin/2: no check, no rebuild, bound kept (the caller vouches for it)
+  ps.position.set(7, ps.position.get(7) + Vec3(0.3e-3, 0, 0));
+  moved = 0.3e-3;
+  CHECK_FALSE(v.needs_rebuild(ps, moved));
+  CHECK_FALSE(v.update(ps, moved));
+  CHECK(moved == 0.3e-3);
+  // a bound above it: measured (0.3 mm < 0.5 mm), kept, and the bound becomes the measurement
+  moved = 0.8e-3;
+  CHECK_FALSE(v.needs_rebuild(ps, moved));
+  CHECK_FALSE(v.update(ps, moved));
+  CHECK(moved == doctest::Approx(0.3e-3).epsilon(1e-12));
+  // a bound within 0.1 % of skin/2 is measured too
+  moved = 0.4996e-3;
+  ps.position.set(7, ps.position.get(7) + Vec3(0.25e-3, 0, 0));  // now 0.55 mm from the build
+  CHECK(v.needs_rebuild(ps, moved));
+  CHECK(v.update(ps, moved));
+  CHECK(moved == 0.0);
+  CHECK(v.builds() == 2);
+  // a size change rebuilds whatever the bound
+  ps.push_back(ParticleId{99}, Vec3(0.2, 0.2, 0), Vec3::Zero(), Vec3::Zero(), 0.004, 1.0, 0);
+  CHECK(v.update(ps, moved));
+  CHECK(v.builds() == 3);
+}
+
+TEST_CASE("fused pass: drift extent = the largest |dt v|^2 and |x|, NaN skipped; kick deferred = two kicks") {
+  ParticleStore a;
+  std::mt19937_64 rng(21);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (std::uint64_t p = 0; p < 777; ++p)
+    a.push_back(ParticleId{p}, Vec3(u(rng), u(rng), u(rng)), Vec3(u(rng), u(rng), u(rng)),
+                Vec3(u(rng), u(rng), u(rng)), 0.1 + 0.05 * u(rng), 1.0 + 0.5 * u(rng), 0);
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    a.force.set(i, Vec3(u(rng), u(rng), u(rng)));
+    a.torque.set(i, Vec3(u(rng), u(rng), u(rng)));
+  }
+  a.velocity.set(613, Vec3(3.0, -4.0, 12.0));  // |v| = 13 before the kick
+  a.position.set(100, Vec3(0.5, -7.5, 0.0));
+  a.velocity.set(42, Vec3(std::nan(""), 0.0, 0.0));
+  ParticleStore b = a;
+  const double dt = 1e-3;
+  std::vector<double> ka(a.size() * simd::kin_stride), kb(ka);
+  VelocityVerlet{}.after_force(a, dt);
+  VelocityVerlet{}.before_force(a, dt);
+  simd::pack_kinematics(a, ka.data());
+  DriftExtent ext[1];
+  VelocityVerlet{}.before_force_fused(b, dt, FusedDrift{.kin = kb.data(), .finish_previous = true, .extent = ext});
+  for (const auto f : {&ParticleStore::position, &ParticleStore::velocity, &ParticleStore::angular_velocity})
+    for (int k = 0; k < 3; ++k)
+      CHECK(std::equal((a.*f).col(k), (a.*f).col(k) + a.size(), (b.*f).col(k), [](double p, double q) {
+        return std::memcmp(&p, &q, sizeof p) == 0;  // NaN = NaN here: bit for bit
+      }));
+  CHECK(std::memcmp(ka.data(), kb.data(), ka.size() * sizeof(double)) == 0);
+  double s2 = 0.0, c = 0.0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const Vec3 v = a.velocity.get(i), x = a.position.get(i);
+    if (!std::isnan(v.squaredNorm())) s2 = std::max(s2, dt * dt * v.squaredNorm());
+    c = std::max(c, x.cwiseAbs().maxCoeff());
+  }
+  CHECK(ext[0].step2 == doctest::Approx(s2).epsilon(1e-14));
+  CHECK(s2 > dt * dt * 150.0);  // particle 613 (|v| ~ 13) is the longest drift
+  CHECK(ext[0].coord == c);
+  CHECK(c >= 7.5);
+  // the bound covers every particle's computed displacement
+  const double bound = drift_bound(ext, 1);
+  ParticleStore before = b;
+  VelocityVerlet::drift_range(b, dt, 0, b.size());
+  double worst = 0.0;
+  for (std::size_t i = 0; i < b.size(); ++i)
+    if (i != 42) worst = std::max(worst, (b.position.get(i) - before.position.get(i)).norm());
+  CHECK(worst > 0.0);
+  CHECK(worst <= drift_bound(ext, 1) * 2.0);  // (a second drift with the same v: same extent)
+  CHECK(bound >= std::sqrt(s2));
 }
 
 TEST_CASE("max_squared_displacement: the largest over the store, any index, NaN skipped") {

@@ -98,3 +98,28 @@ TEST_CASE("near list: scalar kernel and a change of thread count mid-run") {
   CHECK(same_bytes(plain, near));
   CHECK(contact_set(plain) == contact_set(near));
 }
+
+TEST_CASE("near list: the planes' candidate list keeps every wall contact, planes moved mid-run") {
+  // With near lists the planes' pre-test runs only on the particles listed at the near-list
+  // build (within r + margin/2 of a plane); a moved plane lists them anew. Same wall contacts
+  // every step and the same bytes as the full pre-test (no near lists), 1 and 2 threads.
+  for (int threads : {1, 2}) {
+    CAPTURE(threads);
+    FastSim plain = make(threads, 0.0), near = make(threads, 0.25);
+    std::size_t wall_touches = 0;
+    for (int s = 0; s < 200; ++s) {
+      if (s == 80 || s == 140) {  // the floor and the x = L wall move towards the particles
+        for (FastSim* sim : {&plain, &near}) {
+          sim->walls().get<Plane>(WallId{4}).point += Vec3(0, 0, 0.15e-3);
+          sim->walls().get<Plane>(WallId{1}).point -= Vec3(0.15e-3, 0, 0);
+        }
+      }
+      plain.step();
+      near.step();
+      REQUIRE(plain.wall_contact_count() == near.wall_contact_count());
+      wall_touches += near.wall_contact_count();
+    }
+    CHECK(same_bytes(plain, near));
+    CHECK(wall_touches > 200 * 30);  // the walls are touched on every step
+  }
+}

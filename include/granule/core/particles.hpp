@@ -142,6 +142,11 @@ inline void save_positions(const ParticleStore& ps, std::vector<double>& x0) {
   x0.resize(3 * n);
   for (int k = 0; k < 3; ++k) std::copy_n(ps.position.col(k), n, x0.data() + static_cast<std::size_t>(k) * n);
 }
+/// A displacement check may be skipped while a known upper bound of every particle's motion
+/// stays below this fraction of its threshold (the margin covers the rounding of positions
+/// and of the bound, ~1e-12 relative): the check's answer is then known.
+inline constexpr double displacement_bound_fraction = 0.999;
+
 /// Largest squared displacement of particles [begin, end) since save_positions() (x0 saved for
 /// the whole store; a NaN position is skipped: the divergence guards report it).
 inline double max_squared_displacement(const ParticleStore& ps, const std::vector<double>& x0,

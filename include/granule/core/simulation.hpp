@@ -22,6 +22,7 @@
 #include <granule/core/timestep.hpp>
 #include <granule/core/types.hpp>
 #include <granule/geometry/wall_set.hpp>
+#include <granule/integrate/fused_drift.hpp>
 #include <granule/neighbour/spatial_order.hpp>
 #include <granule/parallel/omp.hpp>
 #include <granule/simd/kernel_policy.hpp>
@@ -258,36 +259,19 @@ class Simulation {
   }
 
   // ---- running ------------------------------------------------------------------------------
-  void step() {
-    if (needs_setup_)
-      setup();
-    else if (params_dirty_)
-      prepare_params();  // a wall or material pair added mid-run
-    const double dt = cfg_.dt;
-    if constexpr (requires(double* k) { integ_.before_force_packed(ps_, dt, k); }) {
-      // the drift writes the pair kernels' records in the same pass (unless a reorder follows)
-      if (kin_.size() < ps_.size() * simd::kin_stride) kin_.resize(ps_.size() * simd::kin_stride);
-      integrate([&] { integ_.before_force_packed(ps_, dt, kin_.data()); });
-      kin_packed_ = true;
-    } else {
-      integrate([&] { integ_.before_force(ps_, dt); });
-    }
-    // walls with a prescribed motion (moving meshes) move with the particles' drift, so the
-    // forces below see both at t + dt
-    if constexpr (requires { walls_.advance(dt); }) walls_.advance(dt);
-    if (reorder_due()) reorder();
-    if (search_.update(ps_)) {
-      pair_hist_.remap(search_.pairs(), ps_);
-      chunks_stale_ = true;
-    }
-    compute_forces<true>();
-    integrate([&] { integ_.after_force(ps_, dt); });
-    ++steps_;
-    time_ = static_cast<double>(steps_) * dt + time_offset_;
-    after_step();
-  }
+  void step() { advance(false); }
+  /// Runs n steps. Between its own steps (nothing can observe them) the second half kick of
+  /// an integrator with a fused first half (before_force_fused) is deferred into the next
+  /// step's pass: the same state, bit for bit, as n calls of step(), with one pass over memory
+  /// fewer per step. Steps whose end is observed (a domain's removals record velocities, the
+  /// divergence guards) are not deferred; an exception leaves the state of a whole step.
   void run(std::uint64_t n) {
-    for (std::uint64_t k = 0; k < n; ++k) step();
+    try {
+      for (std::uint64_t k = 0; k < n; ++k) advance(k + 1 < n);
+    } catch (...) {
+      finish_deferred();
+      throw;
+    }
   }
   /// Runs n steps, calling observer(*this) after each.
   template <class Observer>
@@ -349,7 +333,9 @@ class Simulation {
     return i;
   }
 
-  /// SoA views for embedding codes and kernels.
+  /// SoA views for embedding codes and kernels. After changing positions, radii or the
+  /// particle count through the mutable view, call invalidate(): the neighbour lists trust the
+  /// integrator's drift extent for how far particles have moved.
   ParticleStore& particles() { return ps_; }
   const ParticleStore& particles() const { return ps_; }
   const Walls& walls() const { return walls_; }
@@ -412,11 +398,79 @@ class Simulation {
   /// Forces the set-up pass before the next step (after editing particle arrays directly).
   void invalidate() {
     needs_setup_ = true;
+    moved_ = near_moved_ = unbounded;
     search_.invalidate();
   }
 
  private:
   friend struct detail::SimulationAccess;
+
+  /// One step; may_defer: the second half kick may be left to the next step's fused pass.
+  void advance(bool may_defer) {
+    if (needs_setup_) {
+      finish_deferred();  // (a set-up pass recomputes the forces the deferred kick needs)
+      setup();
+    } else if (params_dirty_) {
+      prepare_params();  // a wall or material pair added mid-run
+    }
+    const double dt = cfg_.dt;
+    if constexpr (has_fused_drift) {
+      // one pass: [the deferred kick,] kick, drift, the pair kernels' records, the drift's extent
+      if (kin_.size() < ps_.size() * simd::kin_stride) kin_.resize(ps_.size() * simd::kin_stride);
+      if (extent_.size() < static_cast<std::size_t>(nthreads_))
+        extent_.resize(static_cast<std::size_t>(nthreads_));
+      const FusedDrift pass{.kin = kin_.data(), .finish_previous = kick_deferred_, .extent = extent_.data()};
+      integrate([&] { integ_.before_force_fused(ps_, dt, pass); });
+      kick_deferred_ = false;
+      kin_packed_ = true;
+      const double d = drift_bound(extent_.data(), nthreads_);
+      moved_ += d;
+      near_moved_ += d;
+    } else if constexpr (requires(double* k) { integ_.before_force_packed(ps_, dt, k); }) {
+      // the drift writes the pair kernels' records in the same pass (unless a reorder follows)
+      if (kin_.size() < ps_.size() * simd::kin_stride) kin_.resize(ps_.size() * simd::kin_stride);
+      integrate([&] { integ_.before_force_packed(ps_, dt, kin_.data()); });
+      kin_packed_ = true;
+      moved_ = near_moved_ = unbounded;
+    } else {
+      integrate([&] { integ_.before_force(ps_, dt); });
+      moved_ = near_moved_ = unbounded;  // no drift extent: the displacement checks run
+    }
+    // walls with a prescribed motion (moving meshes) move with the particles' drift, so the
+    // forces below see both at t + dt
+    if constexpr (requires { walls_.advance(dt); }) walls_.advance(dt);
+    if (reorder_due()) reorder();
+    if (update_search()) {
+      pair_hist_.remap(search_.pairs(), ps_);
+      chunks_stale_ = true;
+    }
+    compute_forces<true>();
+    ++steps_;
+    time_ = static_cast<double>(steps_) * dt + time_offset_;
+    // the end of this step is observed by after_step when a domain is set or a guard is due
+    const bool observed = has_domain_ || (cfg_.guard_every != 0 && steps_ % cfg_.guard_every == 0);
+    if (has_fused_drift && may_defer && !observed) {
+      kick_deferred_ = true;
+    } else {
+      integrate([&] { integ_.after_force(ps_, dt); });
+    }
+    after_step();
+  }
+
+  /// Applies a deferred second half kick (run(n) only leaves one between its own steps).
+  void finish_deferred() {
+    if (!kick_deferred_) return;
+    kick_deferred_ = false;
+    integrate([&] { integ_.after_force(ps_, cfg_.dt); });
+  }
+
+  /// The search's update, given the drift's displacement bound when the search takes one.
+  bool update_search() {
+    if constexpr (requires(double& m) { search_.update(ps_, m); })
+      return search_.update(ps_, moved_);
+    else
+      return search_.update(ps_);
+  }
 
   void after_step() {
     if (has_domain_) {
@@ -501,7 +555,9 @@ class Simulation {
   /// reorder_interval steps.
   bool reorder_due() const {
     if (cfg_.reorder_interval == 0 || ps_.size() < cfg_.reorder_min_particles) return false;
-    if constexpr (requires { search_.needs_rebuild(ps_); search_.builds(); }) {
+    if constexpr (requires { search_.needs_rebuild(ps_, moved_); search_.builds(); }) {
+      return (search_.builds() + 1) % cfg_.reorder_interval == 0 && search_.needs_rebuild(ps_, moved_);
+    } else if constexpr (requires { search_.needs_rebuild(ps_); search_.builds(); }) {
       return (search_.builds() + 1) % cfg_.reorder_interval == 0 && search_.needs_rebuild(ps_);
     } else {
       return (steps_ + 1) % cfg_.reorder_interval == 0;
@@ -527,8 +583,9 @@ class Simulation {
   //   2. evaluates them, simd::width at a time with the batched kernel (KernelPolicy::simd and a
   //      SimdContactModel) or one at a time through Model::evaluate (the scalar reference),
   //   3. accumulates f_i += F, f_j -= F (Newton's third law written out) into its own AoS buffer
-  //      (force and torque of a particle in one cache line), which covers only the index range its
-  //      chunk touches (narrow after a spatial reorder);
+  //      (force and torque of a particle in one cache line), of which the sums read only the
+  //      sub-blocks of 16 particles its chunk's candidates touch (after a spatial reorder, the
+  //      chunk's own index range and a thin halo);
   // then, particle by particle, F = m g + F_ext + the buffers in thread order, clearing the
   // buffers for the next step. The sums are thus race-free and, for a given thread count,
   // identical run to run.
@@ -541,6 +598,9 @@ class Simulation {
     Vec3 velocity;
   };
 
+  struct PlaneTest {  // a plane wall's point and normal, for the pre-test
+    Vec3 point, normal;
+  };
   struct ThreadScratch {
     aligned_vector<double> acc;             // simd::acc_stride doubles per particle
     std::vector<std::uint32_t> contacts;    // touching candidates of this thread's chunk
@@ -548,9 +608,14 @@ class Simulation {
     std::vector<PairIndex> near_pairs;      // and their particle pairs, packed
     std::size_t near_count = 0;
     std::vector<WallHit> wall_hits;         // the current wall's contacts in this thread's range
+    std::vector<Index> plane_near;          // particles of the range near a plane (plane_pretest_step)
+    PlaneTest planes[8];                    // the planes plane_near was listed for
+    int planes_cached = -1;                 // their count (-1: no list)
+    std::size_t plane_lo = 0, plane_hi = 0; // and the range
     std::size_t wall_contacts = 0;
     std::size_t count = 0;                  // contacts found
-    Index lo = 0, hi = 0;                   // index range [lo, hi) the chunk's candidates touch
+    std::vector<std::uint32_t> touched;     // per block of 512 particles: the sub-blocks of 16
+                                            // the chunk's candidates touch (bit s: [16 s, 16 s + 16))
     bool acc_clean = false;                 // acc is all zeros (the sums of the last step zeroed it)
   };
 
@@ -599,12 +664,19 @@ class Simulation {
       near_margin_ = 0.0;
       return;
     }
-    if (!near_stale_ && !chunks_stale_ && margin == near_margin_ && near_x0_.size() == 3 * n &&
-        max_squared_displacement(ps_, near_x0_, nthreads_) <= 0.25 * margin * margin)
-      return;
+    if (!near_stale_ && !chunks_stale_ && margin == near_margin_ && near_x0_.size() == 3 * n) {
+      // the drift's bound first (no pass over the positions), then the measured displacement
+      if (near_moved_ <= displacement_bound_fraction * 0.5 * margin) return;
+      const double d2 = max_squared_displacement(ps_, near_x0_, nthreads_);
+      if (d2 <= 0.25 * margin * margin) {
+        near_moved_ = std::sqrt(d2);
+        return;
+      }
+    }
     near_stale_ = true;
     near_margin_ = margin;
     save_positions(ps_, near_x0_);
+    near_moved_ = 0.0;
   }
 
   template <bool Commit>
@@ -616,15 +688,17 @@ class Simulation {
     ThreadScratch& sc = scratch_[static_cast<std::size_t>(t)];
     const parallel::Range range = parallel::split(pairs.size(), t, team);
 
-    // index range of this chunk's candidates (recomputed when the list changed)
+    // the parts of the buffer this chunk's candidates can touch (recomputed when the list
+    // changed): per block of the sum loop, a bit per sub-block of 16 particles. With a spatial
+    // order a chunk touches its own index range and a thin halo in the others' (a Verlet
+    // neighbour across a boundary of the curve); the sums read and clear only those parts.
+    constexpr std::size_t block = 512, sub = block / 32;
     if (chunks_stale_) {
-      Index lo = invalid_index, hi = 0;
+      sc.touched.assign((n + block - 1) / block, 0u);
       for (std::size_t k = range.begin; k < range.end; ++k) {
-        lo = std::min(lo, std::min(pairs[k].i, pairs[k].j));
-        hi = std::max(hi, std::max(pairs[k].i, pairs[k].j));
+        sc.touched[pairs[k].i / block] |= 1u << (pairs[k].i % block / sub);
+        sc.touched[pairs[k].j / block] |= 1u << (pairs[k].j % block / sub);
       }
-      sc.lo = range.end > range.begin ? lo : 0;
-      sc.hi = range.end > range.begin ? hi + 1 : 0;
     }
     // The sum loop below zeroes every record it reads, so the buffer is all zeros at the start
     // of a step; it is cleared in full only when that did not happen (first step, growth,
@@ -687,7 +761,6 @@ class Simulation {
     const double* m = ps_.mass.data();
     const double gx = cfg_.gravity.x(), gy = cfg_.gravity.y(), gz = cfg_.gravity.z();
     double* const cols[6] = {f0, f1, f2, t0, t1, t2};
-    constexpr std::size_t block = 512;
     GRANULE_OMP_FOR
     for (std::size_t b0 = 0; b0 < n; b0 += block) {
       const std::size_t b1 = std::min(n, b0 + block);
@@ -696,14 +769,22 @@ class Simulation {
         f0[i] = m[i] * gx + e0[i], f1[i] = m[i] * gy + e1[i], f2[i] = m[i] * gz + e2[i];
         t0[i] = u0[i], t1[i] = u1[i], t2[i] = u2[i];
       }
-      // then each thread's sums in thread order; the records read are cleared for the next step
+      // then each thread's sums in thread order, over the sub-blocks its candidates touch (the
+      // other records are zero: skipping them changes no sum); the records read are cleared
       for (int u = 0; u < team; ++u) {
         ThreadScratch& o = scratch_[static_cast<std::size_t>(u)];
-        const std::size_t lo = std::max<std::size_t>(b0, o.lo), hi = std::min<std::size_t>(b1, o.hi);
-        if (lo < hi) simd::drain_accumulators(o.acc.data(), lo, hi, cols);
+        std::uint32_t m = o.touched[b0 / block];
+        while (m != 0) {  // each run of touched sub-blocks in one call
+          const int s0 = __builtin_ctz(m);
+          const int s1 = s0 + __builtin_ctzll(~(static_cast<std::uint64_t>(m) >> s0));
+          m = s1 >= 32 ? 0u : m & ~((1u << s1) - 1u);
+          const std::size_t lo = b0 + sub * static_cast<std::size_t>(s0);
+          const std::size_t hi = std::min(b1, b0 + sub * static_cast<std::size_t>(s1));
+          simd::drain_accumulators(o.acc.data(), lo, hi, cols);
+        }
       }
     }
-    // (after the loop's barrier every thread's records [lo, hi) are zero; none outside were written)
+    // (after the loop's barrier every thread's touched records are zero; no other was written)
     sc.acc_clean = true;
   }
 
@@ -792,14 +873,33 @@ class Simulation {
   // A particle's wall forces are added in slot, then key order by the one thread owning it, so
   // the wall sums do not depend on the thread count; the history store merges the threads'
   // passes back into (slot, particle, key) order.
-  struct PlaneTest {
-    Vec3 point, normal;
-  };
   /// near_wall_[i] for particles [lo, hi): bit p set when the signed distance to plane p is
   /// below r_i plus a margin far above the round-off of the two ways of computing it (the
   /// planes' own test decides). NP planes unrolled, so the particle loop vectorises.
+  /// The same for particles list[0, count) (an index list in increasing order) only.
   template <int NP>
-  void plane_masks(const PlaneTest* pl, std::size_t lo, std::size_t hi) {
+  void plane_masks_at(const PlaneTest* pl, const Index* list, std::size_t count) {
+    const double* __restrict x = ps_.position.col(0);
+    const double* __restrict y = ps_.position.col(1);
+    const double* __restrict z = ps_.position.col(2);
+    const double* __restrict rad = ps_.radius.data();
+    std::uint8_t* __restrict flag = near_wall_.data();
+    for (std::size_t k = 0; k < count; ++k) {
+      const Index i = list[k];
+      unsigned mask = 0;
+      for (int p = 0; p < NP; ++p) mask |= plane_bit(pl[p], x[i], y[i], z[i], rad[i], 0.0) << p;
+      flag[i] = static_cast<std::uint8_t>(mask);
+    }
+  }
+  /// 1 when the sphere (x, r) is within r + extra (+ a margin far above round-off) of the plane.
+  static unsigned plane_bit(const PlaneTest& pl, double x, double y, double z, double r, double extra) {
+    const double ax = x - pl.point.x(), ay = y - pl.point.y(), az = z - pl.point.z();
+    const double d = ax * pl.normal.x() + ay * pl.normal.y() + az * pl.normal.z();
+    const double margin = 1e-12 * (std::abs(ax) + std::abs(ay) + std::abs(az) + r);
+    return d < r + margin + extra ? 1u : 0u;
+  }
+  template <int NP>
+  void plane_masks(const PlaneTest* pl, std::size_t lo, std::size_t hi, double extra) {
     // local restrict pointers: the byte stores may otherwise alias everything (a scalar loop)
     const double* __restrict x = ps_.position.col(0);
     const double* __restrict y = ps_.position.col(1);
@@ -817,23 +917,62 @@ class Simulation {
         const double ax = x[i] - px[p], ay = y[i] - py[p], az = z[i] - pz[p];
         const double d = ax * nx[p] + ay * ny[p] + az * nz[p];
         const double margin = 1e-12 * (std::abs(ax) + std::abs(ay) + std::abs(az) + rad[i]);
-        mask |= (d < rad[i] + margin ? 1u : 0u) << p;
+        mask |= (d < rad[i] + margin + extra ? 1u : 0u) << p;  // = plane_bit, unrolled
       }
       flag[i] = static_cast<std::uint8_t>(mask);
     }
   }
-  void plane_pretest(const PlaneTest* pl, int np, std::size_t lo, std::size_t hi) {
+  void plane_pretest(const PlaneTest* pl, int np, std::size_t lo, std::size_t hi, double extra = 0.0) {
     switch (np) {
       case 0: return;
-      case 1: return plane_masks<1>(pl, lo, hi);
-      case 2: return plane_masks<2>(pl, lo, hi);
-      case 3: return plane_masks<3>(pl, lo, hi);
-      case 4: return plane_masks<4>(pl, lo, hi);
-      case 5: return plane_masks<5>(pl, lo, hi);
-      case 6: return plane_masks<6>(pl, lo, hi);
-      case 7: return plane_masks<7>(pl, lo, hi);
-      default: return plane_masks<8>(pl, lo, hi);
+      case 1: return plane_masks<1>(pl, lo, hi, extra);
+      case 2: return plane_masks<2>(pl, lo, hi, extra);
+      case 3: return plane_masks<3>(pl, lo, hi, extra);
+      case 4: return plane_masks<4>(pl, lo, hi, extra);
+      case 5: return plane_masks<5>(pl, lo, hi, extra);
+      case 6: return plane_masks<6>(pl, lo, hi, extra);
+      case 7: return plane_masks<7>(pl, lo, hi, extra);
+      default: return plane_masks<8>(pl, lo, hi, extra);
     }
+  }
+  void plane_pretest_at(const PlaneTest* pl, int np, const Index* list, std::size_t count) {
+    switch (np) {
+      case 0: return;
+      case 1: return plane_masks_at<1>(pl, list, count);
+      case 2: return plane_masks_at<2>(pl, list, count);
+      case 3: return plane_masks_at<3>(pl, list, count);
+      case 4: return plane_masks_at<4>(pl, list, count);
+      case 5: return plane_masks_at<5>(pl, list, count);
+      case 6: return plane_masks_at<6>(pl, list, count);
+      case 7: return plane_masks_at<7>(pl, list, count);
+      default: return plane_masks_at<8>(pl, list, count);
+    }
+  }
+  /// The planes' pre-test of this thread's particles [lo, hi) for a step. With near lists
+  /// (Commit steps), the particles within r + margin/2 of a plane are listed when the near
+  /// lists are built (or the planes changed): until the next build no particle moves more than
+  /// margin/2, so no other can pass the test, and only the listed ones are tested. Returns
+  /// whether the list applies (else every particle of the range was tested).
+  template <bool Commit>
+  bool plane_pretest_step(ThreadScratch& sc, const PlaneTest* pl, int np, std::size_t lo, std::size_t hi) {
+    if (!Commit || !(near_margin_ > 0.0) || np == 0) {
+      sc.planes_cached = -1;
+      plane_pretest(pl, np, lo, hi);
+      return false;
+    }
+    bool same = near_stale_ ? false : sc.planes_cached == np && sc.plane_lo == lo && sc.plane_hi == hi;
+    for (int p = 0; same && p < np; ++p)
+      same = pl[p].point == sc.planes[p].point && pl[p].normal == sc.planes[p].normal;
+    if (!same) {  // list the particles within r + margin/2 (+ 0.1 % for the rounding of both tests)
+      plane_pretest(pl, np, lo, hi, 0.5005 * near_margin_);
+      sc.plane_near.clear();
+      for (std::size_t i = lo; i < hi; ++i)
+        if (near_wall_[i] != 0) sc.plane_near.push_back(static_cast<Index>(i));
+      for (int p = 0; p < np; ++p) sc.planes[p] = pl[p];
+      sc.planes_cached = np, sc.plane_lo = lo, sc.plane_hi = hi;
+    }
+    plane_pretest_at(pl, np, sc.plane_near.data(), sc.plane_near.size());
+    return true;
   }
   /// near_revolved_[i] = 1 for particles [lo, hi) that may touch the surface swept by the
   /// meridian segment sg: the point-segment distance of detail::revolved_segment_contact,
@@ -889,7 +1028,7 @@ class Simulation {
       if constexpr (std::is_same_v<std::remove_cvref_t<decltype(wall)>, Plane>)
         if (nplanes < 8) planes[nplanes++] = {wall.point, wall.normal};
     });
-    plane_pretest(planes, nplanes, range.begin, range.end);
+    const bool listed = plane_pretest_step<Commit>(sc, planes, nplanes, range.begin, range.end);
     int plane_no = 0;
     walls_.for_each_enabled([&](const auto& wall, std::uint32_t slot, std::uint32_t wmat) {
       wall_hist_.begin_slot(t, slot, static_cast<Index>(range.begin));
@@ -929,7 +1068,13 @@ class Simulation {
         const int p = plane_no++;
         if (p < 8) {
           tested = true;
-          visit_flagged(near_wall_.data(), static_cast<std::uint8_t>(1u << p));
+          const auto bit = static_cast<std::uint8_t>(1u << p);
+          if (listed) {  // the listed particles only (increasing index: the same visit order)
+            for (const Index i : sc.plane_near)
+              if (near_wall_[i] & bit) visit(i);
+          } else {
+            visit_flagged(near_wall_.data(), bit);
+          }
         }
       } else if constexpr (requires { wall.meridian_segment(); }) {
         tested = true;  // disks, cylinders, cone frusta
@@ -1027,6 +1172,14 @@ class Simulation {
   std::vector<ThreadScratch> scratch_;
   aligned_vector<double> kin_;  // simd::kin_stride doubles per particle, packed each step
   bool kin_packed_ = false;     // kin_ holds the current state (written by the integrator's drift)
+  // Integ has before_force_fused (integrate/fused_drift.hpp)
+  static constexpr bool has_fused_drift =
+      requires(Integ& g, ParticleStore& p, const FusedDrift& f) { g.before_force_fused(p, 1.0, f); };
+  static constexpr double unbounded = std::numeric_limits<double>::infinity();
+  bool kick_deferred_ = false;   // the last step's after_force is left to the next fused pass
+  double moved_ = unbounded;     // bound of any particle's displacement since the last list build [m]
+  double near_moved_ = unbounded;  // ... since the last near-list build [m]
+  std::vector<DriftExtent> extent_;  // the fused drift's extent, per thread
   std::vector<std::uint8_t> near_wall_;      // plane pre-test flags (bit p: the p-th plane)
   std::vector<std::uint8_t> near_revolved_;  // the current revolved wall's pre-test flags
   SpatialOrder order_;

@@ -263,6 +263,7 @@ struct SimulationAccess {
     s.params_dirty_ = true;  // the pair table is rebuilt from the (checked) materials
     s.chunks_stale_ = true;  // scratch of the force loop (thread chunks, near lists) is rebuilt
     s.near_stale_ = true;
+    s.moved_ = s.near_moved_ = Sim::unbounded;  // displacement checks measure until the next builds
     s.needs_setup_ = (flags & 2) != 0;
     s.dt_checked_ = (flags & 4) != 0;
     s.warned_ = (flags & 8) != 0;

@@ -9,6 +9,7 @@
 #include <granule/core/types.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -36,14 +37,30 @@ class VerletList {
 
   bool update(const ParticleStore& ps) {
     if (!needs_rebuild(ps)) return false;
-    const std::size_t n = ps.size();
-    if (skin <= 0.0 && n > 0) skin = *std::min_element(ps.radius.data(), ps.radius.data() + n);
-    if constexpr (requires { inner.threads = 1; }) inner.threads = threads;
-    inner.build(ps, skin, pairs_);
-    save_positions(ps, x0_);
-    n_built_ = n;
-    valid_ = true;
-    ++builds_;
+    rebuild(ps);
+    return true;
+  }
+
+  /// needs_rebuild for a caller that knows an upper bound `moved` [m] of every particle's
+  /// displacement since the last build (Simulation, from its drift pass): no pass over the
+  /// positions while the bound is below skin/2. The answer is the plain needs_rebuild's.
+  bool needs_rebuild(const ParticleStore& ps, double moved) const {
+    if (valid_ && ps.size() == n_built_ && moved <= displacement_bound_fraction * 0.5 * skin) return false;
+    return needs_rebuild(ps);
+  }
+  /// update() with such a bound, which it keeps current: 0 after a build, the measured
+  /// displacement after a check that kept the list. Rebuilds exactly when update(ps) would.
+  bool update(const ParticleStore& ps, double& moved) {
+    if (valid_ && ps.size() == n_built_) {
+      if (moved <= displacement_bound_fraction * 0.5 * skin) return false;
+      const double d2 = max_squared_displacement(ps, x0_, threads);
+      if (d2 <= 0.25 * skin * skin) {
+        moved = std::sqrt(d2);
+        return false;
+      }
+    }
+    rebuild(ps);
+    moved = 0.0;
     return true;
   }
   std::span<const PairIndex> pairs() const { return pairs_; }
@@ -82,6 +99,16 @@ class VerletList {
   }
 
  private:
+  void rebuild(const ParticleStore& ps) {
+    const std::size_t n = ps.size();
+    if (skin <= 0.0 && n > 0) skin = *std::min_element(ps.radius.data(), ps.radius.data() + n);
+    if constexpr (requires { inner.threads = 1; }) inner.threads = threads;
+    inner.build(ps, skin, pairs_);
+    save_positions(ps, x0_);
+    n_built_ = n;
+    valid_ = true;
+    ++builds_;
+  }
   bool moved_beyond_half_skin(const ParticleStore& ps) const {
     return !(max_squared_displacement(ps, x0_, threads) <= 0.25 * skin * skin);
   }

@@ -5,17 +5,19 @@
 // GRANULE_OMP_FOR are orphaned worksharing loops: inside a parallel region they split the
 // iterations over the team (static schedule, so a given thread count always gives the same
 // split), outside one the calling thread runs them all. GRANULE_SIMD marks a loop for
-// vectorisation only (no worksharing).
+// vectorisation only (no worksharing); GRANULE_SIMD_MAX(a, b) one that also reduces a and b by max.
 #if defined(_OPENMP)
 #include <omp.h>
 #define GRANULE_PRAGMA(x) _Pragma(#x)
 #define GRANULE_OMP_FOR GRANULE_PRAGMA(omp for schedule(static))
 #define GRANULE_OMP_BARRIER GRANULE_PRAGMA(omp barrier)
 #define GRANULE_SIMD GRANULE_PRAGMA(omp simd)
+#define GRANULE_SIMD_MAX(a, b) GRANULE_PRAGMA(omp simd reduction(max : a, b))
 #else
 #define GRANULE_OMP_FOR
 #define GRANULE_OMP_BARRIER
 #define GRANULE_SIMD _Pragma("GCC ivdep")
+#define GRANULE_SIMD_MAX(a, b)
 #endif
 
 #include <cstddef>
