@@ -55,44 +55,57 @@ struct VelocityVerlet {
     if (pass.extent != nullptr) pass.extent[parallel::thread_id()] = ext;
   }
 
-  /// Kicks half steps (v += dt/2 F/m, w += dt/2 T/I, written as kick_range writes them, so
-  /// the same bits) then drifts (as drift_range) particles [begin, end) in one loop; returns the
-  /// range's largest |dt v|^2 (from |v|^2, scaled once) and |x|, NaN skipped.
-  template <int Kicks>
-  static DriftExtent kick_drift_range(ParticleStore& ps, double dt, std::size_t begin, std::size_t end) {
-    // Written through the columns, statement by statement, exactly as kick_range and
-    // drift_range: a compiler that contracts a * b + c into an FMA then contracts each kick on
-    // its own as there (register temporaries let it share the product of the two kicks and
-    // round differently: run(n) would no longer equal n x step(), which a test checks).
-    const double h = 0.5 * dt;
-    const double* im = ps.inv_mass.data();
-    const double* ii = ps.inv_inertia.data();
-    double *v0 = ps.velocity.col(0), *v1 = ps.velocity.col(1), *v2 = ps.velocity.col(2);
-    double *w0 = ps.angular_velocity.col(0), *w1 = ps.angular_velocity.col(1),
-           *w2 = ps.angular_velocity.col(2);
-    const double *f0 = ps.force.col(0), *f1 = ps.force.col(1), *f2 = ps.force.col(2);
-    const double *t0 = ps.torque.col(0), *t1 = ps.torque.col(1), *t2 = ps.torque.col(2);
-    double *x0 = ps.position.col(0), *x1 = ps.position.col(1), *x2 = ps.position.col(2);
-    double s2 = 0.0, c = 0.0;
-    GRANULE_SIMD_MAX(s2, c)
-    for (std::size_t i = begin; i < end; ++i) {
-      for (int k = 0; k < Kicks; ++k) {
-        v0[i] += h * f0[i] * im[i];
-        v1[i] += h * f1[i] * im[i];
-        v2[i] += h * f2[i] * im[i];
-        w0[i] += h * t0[i] * ii[i];
-        w1[i] += h * t1[i] * ii[i];
-        w2[i] += h * t2[i] * ii[i];
-      }
+  /// The columns a step touches, with the kick and the drift of one particle written once
+  /// (kick_range, drift_range and kick_drift_range all use them: the same statements, so the
+  /// same bits whatever the compiler contracts into FMAs).
+  struct Columns {
+    const double *im, *ii;
+    double *v0, *v1, *v2, *w0, *w1, *w2;
+    const double *f0, *f1, *f2, *t0, *t1, *t2;
+    double *x0, *x1, *x2;
+    explicit Columns(ParticleStore& ps)
+        : im(ps.inv_mass.data()), ii(ps.inv_inertia.data()),
+          v0(ps.velocity.col(0)), v1(ps.velocity.col(1)), v2(ps.velocity.col(2)),
+          w0(ps.angular_velocity.col(0)), w1(ps.angular_velocity.col(1)), w2(ps.angular_velocity.col(2)),
+          f0(ps.force.col(0)), f1(ps.force.col(1)), f2(ps.force.col(2)),
+          t0(ps.torque.col(0)), t1(ps.torque.col(1)), t2(ps.torque.col(2)),
+          x0(ps.position.col(0)), x1(ps.position.col(1)), x2(ps.position.col(2)) {}
+    // Through the columns, statement by statement: register temporaries would let a compiler
+    // share the product of two kicks and round otherwise (run(n) would no longer equal
+    // n x step(), which a test checks).
+    void kick(double h, std::size_t i) const {
+      v0[i] += h * f0[i] * im[i];
+      v1[i] += h * f1[i] * im[i];
+      v2[i] += h * f2[i] * im[i];
+      w0[i] += h * t0[i] * ii[i];
+      w1[i] += h * t1[i] * ii[i];
+      w2[i] += h * t2[i] * ii[i];
+    }
+    void drift(double dt, std::size_t i) const {
       x0[i] += dt * v0[i];
       x1[i] += dt * v1[i];
       x2[i] += dt * v2[i];
-      const double q = v0[i] * v0[i] + v1[i] * v1[i] + v2[i] * v2[i];
-      s2 = q > s2 ? q : s2;
-      const double a = std::max(std::max(std::abs(x0[i]), std::abs(x1[i])), std::abs(x2[i]));
-      c = a > c ? a : c;
     }
-    return {dt * dt * s2, c};
+  };
+
+  /// Kicks half steps (Kicks times) then drifts particles [begin, end) in one loop, as
+  /// kick_range and drift_range would; returns the range's largest |dt v|^2 (from |v|^2, scaled
+  /// once) and |x|, NaN skipped.
+  template <int Kicks>
+  static DriftExtent kick_drift_range(ParticleStore& ps, double dt, std::size_t begin, std::size_t end) {
+    const double h = 0.5 * dt;
+    const Columns c(ps);
+    double s2 = 0.0, xm = 0.0;
+    GRANULE_SIMD_MAX(s2, xm)
+    for (std::size_t i = begin; i < end; ++i) {
+      for (int k = 0; k < Kicks; ++k) c.kick(h, i);
+      c.drift(dt, i);
+      const double q = c.v0[i] * c.v0[i] + c.v1[i] * c.v1[i] + c.v2[i] * c.v2[i];
+      s2 = q > s2 ? q : s2;
+      const double a = std::max(std::max(std::abs(c.x0[i]), std::abs(c.x1[i])), std::abs(c.x2[i]));
+      xm = a > xm ? a : xm;
+    }
+    return {dt * dt * s2, xm};
   }
 
   static void kick(ParticleStore& ps, double h) {
@@ -109,33 +122,15 @@ struct VelocityVerlet {
   }
   /// v += h F/m, w += h T/I for particles [begin, end).
   static void kick_range(ParticleStore& ps, double h, std::size_t begin, std::size_t end) {
-    const double* im = ps.inv_mass.data();
-    const double* ii = ps.inv_inertia.data();
-    double *v0 = ps.velocity.col(0), *v1 = ps.velocity.col(1), *v2 = ps.velocity.col(2);
-    double *w0 = ps.angular_velocity.col(0), *w1 = ps.angular_velocity.col(1),
-           *w2 = ps.angular_velocity.col(2);
-    const double *f0 = ps.force.col(0), *f1 = ps.force.col(1), *f2 = ps.force.col(2);
-    const double *t0 = ps.torque.col(0), *t1 = ps.torque.col(1), *t2 = ps.torque.col(2);
+    const Columns c(ps);
     GRANULE_SIMD
-    for (std::size_t i = begin; i < end; ++i) {
-      v0[i] += h * f0[i] * im[i];
-      v1[i] += h * f1[i] * im[i];
-      v2[i] += h * f2[i] * im[i];
-      w0[i] += h * t0[i] * ii[i];
-      w1[i] += h * t1[i] * ii[i];
-      w2[i] += h * t2[i] * ii[i];
-    }
+    for (std::size_t i = begin; i < end; ++i) c.kick(h, i);
   }
   /// x += dt v for particles [begin, end).
   static void drift_range(ParticleStore& ps, double dt, std::size_t begin, std::size_t end) {
-    double *x0 = ps.position.col(0), *x1 = ps.position.col(1), *x2 = ps.position.col(2);
-    const double *v0 = ps.velocity.col(0), *v1 = ps.velocity.col(1), *v2 = ps.velocity.col(2);
+    const Columns c(ps);
     GRANULE_SIMD
-    for (std::size_t i = begin; i < end; ++i) {
-      x0[i] += dt * v0[i];
-      x1[i] += dt * v1[i];
-      x2[i] += dt * v2[i];
-    }
+    for (std::size_t i = begin; i < end; ++i) c.drift(dt, i);
   }
 };
 
