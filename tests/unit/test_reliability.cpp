@@ -132,6 +132,36 @@ TEST_CASE("divergence guards stop the run with step, particle and values") {
   }
 }
 
+TEST_CASE("positions edited through particles() without invalidate() are an error at the next guard step") {
+  // The neighbour lists skip their displacement checks while the integrator's drifts bound the
+  // motion since the last build; an edit the drifts do not see would let contacts be missed
+  // silently. The guard step measures the real displacement and names the remedy; with
+  // invalidate() the same edit is fine.
+  for (const bool invalidate : {false, true}) {
+    CAPTURE(invalidate);
+    Sim sim({.dt = 1e-6, .gravity = {0, 0, -9.81}, .guard_every = 10}, {}, {}, VerletList<CellGrid>(0.2e-3));
+    const MaterialId m = sim.add_material({.young = 1e9, .poisson = 0.3, .density = 1000});
+    sim.set_pair(m, m, {.restitution = 0.5});
+    for (int k = 0; k < 20; ++k)
+      sim.add_particle({.position = {3e-3 * k, 0, 0}, .radius = 1e-3, .material = m});
+    sim.run(15);  // lists built, the bound in use
+    ParticleStore& ps = sim.particles();
+    ps.position.set(5, ps.position.get(5) + Vec3(0.5e-3, 0, 0));  // 0.5 mm > skin / 2
+    if (invalidate) sim.invalidate();
+    if (invalidate) {
+      CHECK_NOTHROW(sim.run(10));
+    } else {
+      try {
+        sim.run(10);
+        FAIL("no ConfigError for the edited position");
+      } catch (const ConfigError& e) {
+        CHECK(std::string(e.what()).find("invalidate()") != std::string::npos);
+        CHECK(sim.steps() == 20);  // the guard step
+      }
+    }
+  }
+}
+
 TEST_CASE("particles leaving the domain are removed and reported") {
   Sim sim({.dt = 1e-4, .gravity = {0, 0, -9.81}, .timestep_warning = false});
   const MaterialId m = sim.add_material({.young = 1e7, .poisson = 0.3, .density = 1000});

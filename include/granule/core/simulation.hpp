@@ -481,7 +481,32 @@ class Simulation {
         remove_particle(ps_.id_at(i));
       }
     }
-    if (cfg_.guard_every != 0 && steps_ % cfg_.guard_every == 0) check_divergence();
+    if (cfg_.guard_every != 0 && steps_ % cfg_.guard_every == 0) {
+      check_motion_bound();
+      check_divergence();
+    }
+  }
+
+  /// With the guards: the particles' measured displacement since the last list build must be
+  /// within the drift bound that lets the displacement checks be skipped. Positions changed
+  /// outside the integrator without invalidate() break it (contacts could then be missed
+  /// silently): a clear error instead.
+  void check_motion_bound() const {
+    if constexpr (requires { search_.max_displacement2(ps_); }) {
+      if (!std::isfinite(moved_)) return;
+      const double d2 = search_.max_displacement2(ps_);
+      const double limit = moved_ * (1.0 + 1e-6);
+      if (d2 > limit * limit) {
+        char msg[320];
+        std::snprintf(msg, sizeof msg,
+                      "granule: at step %llu a particle has moved %.6g m since the last "
+                      "neighbour-list build, more than the integrator's drifts (%.6g m): positions "
+                      "were changed outside the integrator; call Simulation::invalidate() after "
+                      "editing particles() directly",
+                      static_cast<unsigned long long>(steps_), std::sqrt(d2), moved_);
+        throw ConfigError(msg);
+      }
+    }
   }
 
   void prepare_params() {

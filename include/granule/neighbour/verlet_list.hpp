@@ -63,6 +63,11 @@ class VerletList {
     moved = 0.0;
     return true;
   }
+  /// Largest squared displacement of any particle since the last build (0 while the list is
+  /// invalid or the particle count changed: the next update rebuilds anyway).
+  double max_displacement2(const ParticleStore& ps) const {
+    return valid_ && ps.size() == n_built_ ? max_squared_displacement(ps, x0_, threads) : 0.0;
+  }
   std::span<const PairIndex> pairs() const { return pairs_; }
   void invalidate() { valid_ = false; }
   /// Number of builds so far.
