@@ -74,6 +74,7 @@ struct HallCase {
   double dt_warn_fraction = 0.2;
   double dt_error_fraction = 0.5;
   double skin_m = 0.2e-3;
+  bool size_aware_cells = false;
   std::int64_t threads = 1;
   double gravity_m_s2 = 9.81;
   // phases and stop criteria
@@ -192,6 +193,10 @@ inline const std::vector<KeyDef>& keys() {
       {"dt_error_fraction", "-", "refuse to run when dt exceeds this fraction of the Rayleigh time",
        &H::dt_error_fraction},
       {"skin_m", "m", "neighbour-list skin", &H::skin_m},
+      {"size_aware_cells", "bool",
+       "size-aware neighbour cells (edge 2 r_mean + skin): faster list builds for a wide PSD; "
+       "another pair order, so a round-off-different run",
+       &H::size_aware_cells},
       {"threads", "-", "threads of the simulation core (used when the core supports it)",
        &H::threads},
       {"gravity_m_s2", "m/s^2", "gravitational acceleration (along -z)", &H::gravity_m_s2},

@@ -394,7 +394,14 @@ class HallRunT {
                              .strict_timestep = false,
                              .timestep_warning = false},
              make_model(c), granule::VelocityVerlet{},
-             granule::VerletList<granule::CellGrid>(c.skin_m)) {}
+             granule::VerletList<granule::CellGrid>(c.skin_m, cells(c))) {}
+
+  /// The neighbour search's cells: uniform (the default) or size-aware (case key size_aware_cells).
+  static granule::CellGrid cells(const HallCase& c) {
+    granule::CellGrid g;
+    g.size_aware = c.size_aware_cells;
+    return g;
+  }
 
   /// Builds walls and particles, checks the time step and the orifice against the particles.
   void setup() {

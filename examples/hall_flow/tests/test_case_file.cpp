@@ -57,6 +57,9 @@ TEST_CASE("case file overrides the preset, and names its preset") {
   set_key(s, "rolling", parse_set_value("0.25"));
   set_key(s, "cloud_file", parse_set_value("some/path.txt"));
   set_key(s, "limit_force", parse_set_value("false"));
+  CHECK_FALSE(s.size_aware_cells);  // uniform cells unless asked (the reference trajectory)
+  set_key(s, "size_aware_cells", parse_set_value("true"));
+  CHECK(s.size_aware_cells);
   CHECK(s.rolling == 0.25);
   CHECK(s.cloud_file == "some/path.txt");
   CHECK_FALSE(s.limit_force);
