@@ -898,80 +898,69 @@ class Simulation {
   // A particle's wall forces are added in slot, then key order by the one thread owning it, so
   // the wall sums do not depend on the thread count; the history store merges the threads'
   // passes back into (slot, particle, key) order.
-  /// near_wall_[i] for particles [lo, hi): bit p set when the signed distance to plane p is
-  /// below r_i plus a margin far above the round-off of the two ways of computing it (the
-  /// planes' own test decides). NP planes unrolled, so the particle loop vectorises.
-  /// The same for particles list[0, count) (an index list in increasing order) only.
+  /// NP planes' points and normals, hoisted into arrays (so the particle loop vectorises), and
+  /// the one pre-test formula: bit p set when the signed distance to plane p is below r + extra
+  /// plus a margin far above the round-off of the two ways of computing it (the planes' own
+  /// test decides).
   template <int NP>
-  void plane_masks_at(const PlaneTest* pl, const Index* list, std::size_t count) {
-    const double* __restrict x = ps_.position.col(0);
-    const double* __restrict y = ps_.position.col(1);
-    const double* __restrict z = ps_.position.col(2);
-    const double* __restrict rad = ps_.radius.data();
-    std::uint8_t* __restrict flag = near_wall_.data();
-    for (std::size_t k = 0; k < count; ++k) {
-      const Index i = list[k];
-      unsigned mask = 0;
-      for (int p = 0; p < NP; ++p) mask |= plane_bit(pl[p], x[i], y[i], z[i], rad[i], 0.0) << p;
-      flag[i] = static_cast<std::uint8_t>(mask);
-    }
-  }
-  /// 1 when the sphere (x, r) is within r + extra (+ a margin far above round-off) of the plane.
-  static unsigned plane_bit(const PlaneTest& pl, double x, double y, double z, double r, double extra) {
-    const double ax = x - pl.point.x(), ay = y - pl.point.y(), az = z - pl.point.z();
-    const double d = ax * pl.normal.x() + ay * pl.normal.y() + az * pl.normal.z();
-    const double margin = 1e-12 * (std::abs(ax) + std::abs(ay) + std::abs(az) + r);
-    return d < r + margin + extra ? 1u : 0u;
-  }
-  template <int NP>
-  void plane_masks(const PlaneTest* pl, std::size_t lo, std::size_t hi, double extra) {
-    // local restrict pointers: the byte stores may otherwise alias everything (a scalar loop)
-    const double* __restrict x = ps_.position.col(0);
-    const double* __restrict y = ps_.position.col(1);
-    const double* __restrict z = ps_.position.col(2);
-    const double* __restrict rad = ps_.radius.data();
-    std::uint8_t* __restrict flag = near_wall_.data();
+  struct PlaneMasks {
     double px[NP], py[NP], pz[NP], nx[NP], ny[NP], nz[NP];
-    for (int p = 0; p < NP; ++p) {
-      px[p] = pl[p].point.x(), py[p] = pl[p].point.y(), pz[p] = pl[p].point.z();
-      nx[p] = pl[p].normal.x(), ny[p] = pl[p].normal.y(), nz[p] = pl[p].normal.z();
+    explicit PlaneMasks(const PlaneTest* pl) {
+      for (int p = 0; p < NP; ++p) {
+        px[p] = pl[p].point.x(), py[p] = pl[p].point.y(), pz[p] = pl[p].point.z();
+        nx[p] = pl[p].normal.x(), ny[p] = pl[p].normal.y(), nz[p] = pl[p].normal.z();
+      }
     }
-    for (std::size_t i = lo; i < hi; ++i) {
+    std::uint8_t operator()(double x, double y, double z, double r, double extra) const {
       unsigned mask = 0;
       for (int p = 0; p < NP; ++p) {
-        const double ax = x[i] - px[p], ay = y[i] - py[p], az = z[i] - pz[p];
+        const double ax = x - px[p], ay = y - py[p], az = z - pz[p];
         const double d = ax * nx[p] + ay * ny[p] + az * nz[p];
-        const double margin = 1e-12 * (std::abs(ax) + std::abs(ay) + std::abs(az) + rad[i]);
-        mask |= (d < rad[i] + margin + extra ? 1u : 0u) << p;  // = plane_bit, unrolled
+        const double margin = 1e-12 * (std::abs(ax) + std::abs(ay) + std::abs(az) + r);
+        mask |= (d < r + margin + extra ? 1u : 0u) << p;
       }
-      flag[i] = static_cast<std::uint8_t>(mask);
+      return static_cast<std::uint8_t>(mask);
+    }
+  };
+  /// Calls f.template operator()<NP>() with NP = np (1..8; more planes than 8: 8).
+  template <class F>
+  static void with_plane_count(int np, F&& f) {
+    switch (np) {
+      case 0: return;
+      case 1: return f.template operator()<1>();
+      case 2: return f.template operator()<2>();
+      case 3: return f.template operator()<3>();
+      case 4: return f.template operator()<4>();
+      case 5: return f.template operator()<5>();
+      case 6: return f.template operator()<6>();
+      case 7: return f.template operator()<7>();
+      default: return f.template operator()<8>();
     }
   }
+  /// near_wall_[i] for particles [lo, hi): the pre-test bits of the first np planes.
   void plane_pretest(const PlaneTest* pl, int np, std::size_t lo, std::size_t hi, double extra = 0.0) {
-    switch (np) {
-      case 0: return;
-      case 1: return plane_masks<1>(pl, lo, hi, extra);
-      case 2: return plane_masks<2>(pl, lo, hi, extra);
-      case 3: return plane_masks<3>(pl, lo, hi, extra);
-      case 4: return plane_masks<4>(pl, lo, hi, extra);
-      case 5: return plane_masks<5>(pl, lo, hi, extra);
-      case 6: return plane_masks<6>(pl, lo, hi, extra);
-      case 7: return plane_masks<7>(pl, lo, hi, extra);
-      default: return plane_masks<8>(pl, lo, hi, extra);
-    }
+    with_plane_count(np, [&]<int NP>() {
+      // local restrict pointers: the byte stores may otherwise alias everything (a scalar loop)
+      const double* __restrict x = ps_.position.col(0);
+      const double* __restrict y = ps_.position.col(1);
+      const double* __restrict z = ps_.position.col(2);
+      const double* __restrict rad = ps_.radius.data();
+      std::uint8_t* __restrict flag = near_wall_.data();
+      const PlaneMasks<NP> m(pl);
+      for (std::size_t i = lo; i < hi; ++i) flag[i] = m(x[i], y[i], z[i], rad[i], extra);
+    });
   }
+  /// The same for the particles list[0, count) only (an index list).
   void plane_pretest_at(const PlaneTest* pl, int np, const Index* list, std::size_t count) {
-    switch (np) {
-      case 0: return;
-      case 1: return plane_masks_at<1>(pl, list, count);
-      case 2: return plane_masks_at<2>(pl, list, count);
-      case 3: return plane_masks_at<3>(pl, list, count);
-      case 4: return plane_masks_at<4>(pl, list, count);
-      case 5: return plane_masks_at<5>(pl, list, count);
-      case 6: return plane_masks_at<6>(pl, list, count);
-      case 7: return plane_masks_at<7>(pl, list, count);
-      default: return plane_masks_at<8>(pl, list, count);
-    }
+    with_plane_count(np, [&]<int NP>() {
+      const double *x = ps_.position.col(0), *y = ps_.position.col(1), *z = ps_.position.col(2);
+      const double* rad = ps_.radius.data();
+      const PlaneMasks<NP> m(pl);
+      for (std::size_t k = 0; k < count; ++k) {
+        const Index i = list[k];
+        near_wall_[i] = m(x[i], y[i], z[i], rad[i], 0.0);
+      }
+    });
   }
   /// The planes' pre-test of this thread's particles [lo, hi) for a step. With near lists
   /// (Commit steps), the particles within r + margin/2 of a plane are listed when the near
