@@ -223,7 +223,7 @@ class WallContactStore {
       return std::tie(a.slot, a.particle, a.key) < std::tie(b.slot, b.particle, b.key);
     });
   }
-  struct Lane {
+  struct alignas(64) Lane {  // one thread's; own cache lines (cursor and next are written per contact)
     std::vector<Entry> next;             // this pass's contacts of the thread, in visit order
     std::vector<std::size_t> segments;   // where each wall slot starts in `next`
     std::size_t cursor = 0;              // merge position in entries_

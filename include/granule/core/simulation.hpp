@@ -626,14 +626,15 @@ class Simulation {
   struct PlaneTest {  // a plane wall's point and normal, for the pre-test
     Vec3 point, normal;
   };
-  struct ThreadScratch {
+  struct alignas(64) ThreadScratch {  // (own cache lines: no false sharing between threads)
     aligned_vector<double> acc;             // simd::acc_stride doubles per particle
     std::vector<std::uint32_t> contacts;    // touching candidates of this thread's chunk
     std::vector<std::uint32_t> near_k;      // near candidates of the chunk (candidate numbers)
     std::vector<PairIndex> near_pairs;      // and their particle pairs, packed
     std::size_t near_count = 0;
     std::vector<WallHit> wall_hits;         // the current wall's contacts in this thread's range
-    std::vector<Index> plane_near;          // particles of the range near a plane (plane_pretest_step)
+    std::vector<Index> plane_near;          // particles of the range near a plane, plane by plane:
+    std::size_t plane_start[9] = {};        // plane p's at [plane_start[p], plane_start[p + 1])
     PlaneTest planes[8];                    // the planes plane_near was listed for
     int planes_cached = -1;                 // their count (-1: no list)
     std::size_t plane_lo = 0, plane_hi = 0; // and the range
@@ -740,9 +741,8 @@ class Simulation {
     // the near candidates are tested: the others cannot touch before the next near-list build,
     // and lose their history when that list is built
     sc.contacts.resize(range.end - range.begin + 1);
-    const auto end_contact = [&](std::uint32_t k) {
-      if constexpr (Commit)
-        if (pair_hist_.active(k)) pair_hist_.release(k);
+    const auto end_contact = [&](std::uint32_t k) {  // (a store, no test: most were not active)
+      if constexpr (Commit) pair_hist_.release(k);
     };
     const PairIndex* list = pairs.data();  // what is tested: the chunk, or its near list
     const std::uint32_t* numbers = nullptr;
@@ -950,23 +950,12 @@ class Simulation {
       for (std::size_t i = lo; i < hi; ++i) flag[i] = m(x[i], y[i], z[i], rad[i], extra);
     });
   }
-  /// The same for the particles list[0, count) only (an index list).
-  void plane_pretest_at(const PlaneTest* pl, int np, const Index* list, std::size_t count) {
-    with_plane_count(np, [&]<int NP>() {
-      const double *x = ps_.position.col(0), *y = ps_.position.col(1), *z = ps_.position.col(2);
-      const double* rad = ps_.radius.data();
-      const PlaneMasks<NP> m(pl);
-      for (std::size_t k = 0; k < count; ++k) {
-        const Index i = list[k];
-        near_wall_[i] = m(x[i], y[i], z[i], rad[i], 0.0);
-      }
-    });
-  }
   /// The planes' pre-test of this thread's particles [lo, hi) for a step. With near lists
-  /// (Commit steps), the particles within r + margin/2 of a plane are listed when the near
-  /// lists are built (or the planes changed): until the next build no particle moves more than
-  /// margin/2, so no other can pass the test, and only the listed ones are tested. Returns
-  /// whether the list applies (else every particle of the range was tested).
+  /// (Commit steps), the particles within r + margin/2 of plane p are listed in
+  /// sc.plane_near (plane p's part: plane_start) when the near lists are built (or the planes changed): until the next
+  /// build no particle moves more than margin/2, so no other can touch the plane, and only the
+  /// listed ones go to its exact test. Returns whether the lists apply (else every particle of
+  /// the range was pre-tested into near_wall_).
   template <bool Commit>
   bool plane_pretest_step(ThreadScratch& sc, const PlaneTest* pl, int np, std::size_t lo, std::size_t hi) {
     if (!Commit || !(near_margin_ > 0.0) || np == 0) {
@@ -979,13 +968,22 @@ class Simulation {
       same = pl[p].point == sc.planes[p].point && pl[p].normal == sc.planes[p].normal;
     if (!same) {  // list the particles within r + margin/2 (+ 0.1 % for the rounding of both tests)
       plane_pretest(pl, np, lo, hi, 0.5005 * near_margin_);
-      sc.plane_near.clear();
+      std::size_t count[8] = {};  // one buffer for all planes (grows like one list, not eight)
       for (std::size_t i = lo; i < hi; ++i)
-        if (near_wall_[i] != 0) sc.plane_near.push_back(static_cast<Index>(i));
+        for (unsigned m = near_wall_[i]; m != 0; m &= m - 1) ++count[__builtin_ctz(m)];
+      sc.plane_start[0] = 0;
+      for (int p = 0; p < np; ++p) sc.plane_start[p + 1] = sc.plane_start[p] + count[p];
+      sc.plane_near.resize(sc.plane_start[np]);
+      std::size_t at[8];
+      for (int p = 0; p < np; ++p) at[p] = sc.plane_start[p];
+      for (std::size_t i = lo; i < hi; ++i)
+        for (unsigned m = near_wall_[i]; m != 0; m &= m - 1)
+          sc.plane_near[at[__builtin_ctz(m)]++] = static_cast<Index>(i);
       for (int p = 0; p < np; ++p) sc.planes[p] = pl[p];
       sc.planes_cached = np, sc.plane_lo = lo, sc.plane_hi = hi;
     }
-    plane_pretest_at(pl, np, sc.plane_near.data(), sc.plane_near.size());
+    // the listed particles go straight to each plane's exact test (a pre-test of these few
+    // would cost about as much as the test itself; measured 2.7 % of a step slower)
     return true;
   }
   /// near_revolved_[i] = 1 for particles [lo, hi) that may touch the surface swept by the
@@ -1083,9 +1081,8 @@ class Simulation {
         if (p < 8) {
           tested = true;
           const auto bit = static_cast<std::uint8_t>(1u << p);
-          if (listed) {  // the listed particles only (increasing index: the same visit order)
-            for (const Index i : sc.plane_near)
-              if (near_wall_[i] & bit) visit(i);
+          if (listed) {  // the plane's listed particles only (increasing index: the same visit order)
+            for (std::size_t q = sc.plane_start[p]; q < sc.plane_start[p + 1]; ++q) visit(sc.plane_near[q]);
           } else {
             visit_flagged(near_wall_.data(), bit);
           }
