@@ -64,6 +64,67 @@ TEST_CASE("PairContactStore: remap transfers history by particle ids") {
   CHECK(saved.size() == 2);
 }
 
+TEST_CASE("PairContactStore: a pass ends every contact it does not touch") {
+  // Simulation calls begin_pass() before each step's contact tests and touch() for each touching
+  // pair; a pair not touched in a pass has ended (its history is dropped), with no call for it.
+  ParticleStore ps = four_particles();
+  PairContactStore<Tag> store;
+  const std::vector<PairIndex> list{{0, 1}, {1, 2}, {2, 3}};
+  store.remap(list, ps);
+  store.begin_pass();
+  store.touch(0).value = 1;
+  store.touch(1).value = 2;
+  CHECK(store.touch(1).value == 2);  // touched twice in one pass: the same contact
+  CHECK(store.active(0));
+  CHECK(store.active(1));
+  CHECK_FALSE(store.active(2));
+  store.begin_pass();  // pair 1 stops touching, pair 0 goes on
+  CHECK(store.touch(0).value == 1);
+  CHECK(store.active(0));
+  CHECK_FALSE(store.active(1));
+  store.begin_pass();  // pair 1 touches again: a new contact
+  CHECK(store.touch(1).value == 0);
+  CHECK_FALSE(store.active(0));
+  // a remap carries the contacts of the last pass only
+  store.touch(1).value = 4;
+  store.remap(list, ps);
+  CHECK_FALSE(store.active(0));
+  REQUIRE(store.active(1));
+  CHECK(store.history(1).value == 4);
+  store.begin_pass();
+  CHECK(store.touch(1).value == 4);
+}
+
+TEST_CASE("PairContactStore: renumbering the stamps keeps the contacts and what the next pass sees") {
+  // begin_pass renumbers before the 32-bit stamps wrap (after 4e9 passes); the renumbered store
+  // must behave as before: the same active pairs, which then go on in the next pass.
+  ParticleStore ps = four_particles();
+  PairContactStore<Tag> store, plain;
+  const std::vector<PairIndex> list{{0, 1}, {1, 2}, {2, 3}};
+  for (PairContactStore<Tag>* s : {&store, &plain}) {
+    s->remap(list, ps);
+    for (int pass = 0; pass < 5; ++pass) {  // contact 0 from pass 0, 1 in passes 1 and 3, 2 in 4
+      s->begin_pass();
+      s->touch(0).value += 1;
+      if (pass == 1 || pass == 3) s->touch(1).value += 10;
+      if (pass == 4) s->touch(2).value += 100;
+    }
+  }
+  store.renumber();
+  for (std::size_t k = 0; k < 3; ++k) CHECK(store.active(k) == plain.active(k));
+  for (PairContactStore<Tag>* s : {&store, &plain}) {
+    s->begin_pass();
+    s->touch(1);
+    s->touch(2);
+  }
+  CHECK(store.history(1).value == plain.history(1).value);  // 0: it had ended in pass 4
+  CHECK(store.history(1).value == 0);
+  CHECK(store.history(2).value == 100);  // went on
+  CHECK(plain.history(2).value == 100);
+  CHECK_FALSE(store.active(0));
+  CHECK(store.active_entries().size() == 2);
+}
+
 TEST_CASE("PairContactStore: remap of a large list = a reference map, over repeated rebuilds") {
   // 3000 particles with scattered ids, random pair lists (dense in ids: hash collisions and long
   // probe runs happen), about half the contacts active; after each rebuild every pair must carry

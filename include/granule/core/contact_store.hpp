@@ -3,7 +3,8 @@
 // Per-contact history.
 // PairContactStore<H>: history parallel to the neighbour pair list; on a list rebuild it is
 //   transferred by particle-id key (a hash lookup; LAMMPS fix neigh/history likewise matches
-//   partners by atom tag), so it survives rebuilds and reorders. Pairs are ordered with
+//   partners by atom tag), so it survives rebuilds and reorders. A contact lives while each
+//   step's pass touches it (a stamp per pair: one that ends costs nothing). Pairs are ordered with
 //   id(i) < id(j), so the frame of an oriented history (Mindlin's displacement) never flips.
 // WallContactStore<H>: history of sphere-wall contacts kept sorted by (wall slot, particle index,
 //   key); the wall loop visits contacts in that same order, so each step is one linear merge.
@@ -38,7 +39,7 @@ class PairContactStore {
   void remap(std::span<const PairIndex> pairs, const ParticleStore& ps) {
     saved_.clear();
     for (std::size_t k = 0; k < keys_.size(); ++k)
-      if (active_[k]) saved_.push_back({keys_[k], hist_[k]});
+      if (active(k)) saved_.push_back({keys_[k], hist_[k]});
     std::size_t cap = 16;
     while (cap < 2 * saved_.size()) cap *= 2;  // load factor <= 1/2
     const std::size_t mask = cap - 1;
@@ -52,33 +53,47 @@ class PairContactStore {
     const std::size_t m = pairs.size();
     keys_.resize(m);
     hist_.resize(m);
-    active_.resize(m);
+    stamp_.resize(m);
     for (std::size_t k = 0; k < m; ++k) {
       const Key key{ps.id[pairs[k].i], ps.id[pairs[k].j]};
       keys_[k] = key;
       hist_[k] = H{};
-      active_[k] = 0;
+      stamp_[k] = 0;
       if (saved_.empty()) continue;
       for (std::size_t h = slot_of(key) & mask; table_[h] != empty_slot; h = (h + 1) & mask) {
         const Saved& e = saved_[table_[h]];
         if (e.key == key) {
           hist_[k] = e.history;
-          active_[k] = 1;
+          stamp_[k] = now_;
           break;
         }
       }
     }
   }
-  /// History of pair k, started fresh if the pair was not in contact.
+  /// Starts a force pass (a step's contact tests): every pair the pass does not touch() has
+  /// ended at its end. So a contact that ends needs no call: most candidates a step tests do
+  /// not touch, and a release per such test was a store (and, before, a test) per candidate.
+  /// Between passes, active(k) = pair k was touched in the last pass (or carried by remap, or
+  /// touched outside a pass).
+  void begin_pass() {
+    if (now_ == ~std::uint32_t{0}) renumber();  // the stamps would wrap after 4e9 passes
+    prev_ = now_++;
+  }
+  /// Renumbers the stamps from the smallest ones (the same active pairs, the same state for the
+  /// next pass); begin_pass does it before the stamps wrap.
+  void renumber() {
+    for (auto& s : stamp_) s = s == now_ ? 2u : 0u;
+    now_ = 2, prev_ = 1;
+  }
+  /// History of pair k, started fresh if the pair was not in contact (touched in the previous
+  /// pass, or already in this one).
   H& touch(std::size_t k) {
-    if (!active_[k]) {
-      hist_[k] = H{};
-      active_[k] = 1;
-    }
+    if (stamp_[k] != now_ && stamp_[k] != prev_) hist_[k] = H{};
+    stamp_[k] = now_;
     return hist_[k];
   }
-  void release(std::size_t k) { active_[k] = 0; }
-  bool active(std::size_t k) const { return active_[k] != 0; }
+  void release(std::size_t k) { stamp_[k] = 0; }
+  bool active(std::size_t k) const { return stamp_[k] == now_; }
   const H& history(std::size_t k) const { return hist_[k]; }
   std::size_t size() const { return keys_.size(); }
   const Key& key(std::size_t k) const { return keys_[k]; }
@@ -87,21 +102,26 @@ class PairContactStore {
   void write_state(W& w) const {
     w.put_vector(keys_);
     w.put_vector(hist_);
-    w.put_vector(active_);
+    std::vector<std::uint8_t> active(stamp_.size());  // the file keeps a flag per pair
+    for (std::size_t k = 0; k < stamp_.size(); ++k) active[k] = this->active(k) ? 1 : 0;
+    w.put_vector(active);
   }
   template <class R>
   void read_state(R& r) {
     r.get_vector(keys_);
     r.get_vector(hist_);
-    r.get_vector(active_);
-    if (hist_.size() != keys_.size() || active_.size() != keys_.size())
+    std::vector<std::uint8_t> active;
+    r.get_vector(active);
+    if (hist_.size() != keys_.size() || active.size() != keys_.size())
       throw Error("checkpoint: inconsistent pair contact history");
+    stamp_.resize(active.size());
+    for (std::size_t k = 0; k < active.size(); ++k) stamp_[k] = active[k] != 0 ? now_ : 0u;
   }
   /// Active contacts as (id_a, id_b, history), sorted by key (checkpoints, inspection).
   std::vector<Saved> active_entries() const {
     std::vector<Saved> out;
     for (std::size_t k = 0; k < keys_.size(); ++k)
-      if (active_[k]) out.push_back({keys_[k], hist_[k]});
+      if (active(k)) out.push_back({keys_[k], hist_[k]});
     std::sort(out.begin(), out.end(), [](const Saved& x, const Saved& y) { return x.key < y.key; });
     return out;
   }
@@ -109,7 +129,10 @@ class PairContactStore {
  private:
   std::vector<Key> keys_;
   std::vector<H> hist_;
-  std::vector<std::uint8_t> active_;
+  // per pair, the pass that last touched it (0: none); now_ is the current (or last) pass,
+  // prev_ the one before (0 is neither: now_ >= 2)
+  std::vector<std::uint32_t> stamp_;
+  std::uint32_t now_ = 2, prev_ = 1;
   static constexpr std::uint32_t empty_slot = 0xffffffffu;
   /// Hash of a key (a multiplicative mix of the two ids; the low bits index the table).
   static std::size_t slot_of(const Key& k) {

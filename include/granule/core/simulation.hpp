@@ -656,6 +656,7 @@ class Simulation {
     near_wall_.resize(n);
     near_revolved_.resize(n);
     wall_hist_.begin(nt);
+    if constexpr (Commit) pair_hist_.begin_pass();
     parallel::run(nt, [&](int t, int team) {
       pair_forces<Commit>(t, team, n);
       wall_forces<Commit>(t, team, n);  // after the pair sums (the barrier of their loop)
@@ -741,9 +742,9 @@ class Simulation {
     // the near candidates are tested: the others cannot touch before the next near-list build,
     // and lose their history when that list is built
     sc.contacts.resize(range.end - range.begin + 1);
-    const auto end_contact = [&](std::uint32_t k) {  // (a store, no test: most were not active)
-      if constexpr (Commit) pair_hist_.release(k);
-    };
+    // a contact that ends needs no call: the pass below touches the ones that go on
+    // (PairContactStore::begin_pass, in compute_forces)
+    const auto end_contact = [](std::uint32_t) {};
     const PairIndex* list = pairs.data();  // what is tested: the chunk, or its near list
     const std::uint32_t* numbers = nullptr;
     std::size_t first = range.begin, last = range.end;
