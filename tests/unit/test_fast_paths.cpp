@@ -229,6 +229,44 @@ TEST_CASE("accumulate_batch adds a batch's results exactly as one contact at a t
     }
 }
 
+TEST_CASE("set_and_drain = body force, then drain_accumulators, bit for bit; the records read are cleared") {
+  // The force sums give the sub-blocks thread 0 touched m g + F_ext and thread 0's buffer in one
+  // pass (simd::set_and_drain); it must equal the two passes it replaces, for any range (the
+  // AVX-512 path takes eight at a time, the tail one at a time) and clear exactly [lo, hi).
+  std::mt19937_64 rng(21);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  constexpr std::size_t n = 77;
+  aligned_vector<double> acc(n * simd::acc_stride), acc_ref(n * simd::acc_stride);
+  std::vector<double> base_store(6 * n), m(n), fast(6 * n), ref(6 * n);
+  for (auto& v : base_store) v = u(rng);
+  for (auto& v : m) v = 1.0 + u(rng);
+  const double g[3] = {0.3, -1.7, -9.81};
+  for (const auto& [lo, hi] : {std::pair<std::size_t, std::size_t>{0, 77}, {3, 29}, {16, 24}, {5, 6}, {40, 40}}) {
+    CAPTURE(lo);
+    CAPTURE(hi);
+    for (std::size_t q = 0; q < acc.size(); ++q) acc[q] = acc_ref[q] = u(rng) * 1e3;
+    for (std::size_t q = 0; q < fast.size(); ++q) fast[q] = ref[q] = -7.0;  // outside [lo, hi): kept
+    double* cols[6];
+    double* cols_ref[6];
+    const double* base[6];
+    for (std::size_t k = 0; k < 6; ++k) {
+      cols[k] = fast.data() + k * n;
+      cols_ref[k] = ref.data() + k * n;
+      base[k] = base_store.data() + k * n;
+    }
+    simd::set_and_drain(acc.data(), lo, hi, cols, base, m.data(), g);
+    for (std::size_t i = lo; i < hi; ++i) {  // the loop the sums ran before
+      for (std::size_t k = 0; k < 3; ++k) cols_ref[k][i] = m[i] * g[k] + base[k][i];
+      for (std::size_t k = 3; k < 6; ++k) cols_ref[k][i] = base[k][i];
+    }
+    simd::drain_accumulators(acc_ref.data(), lo, hi, cols_ref);
+    for (std::size_t q = 0; q < fast.size(); ++q) CHECK(fast[q] == ref[q]);  // exact
+    for (std::size_t q = 0; q < acc.size(); ++q) CHECK(acc[q] == acc_ref[q]);
+    for (std::size_t i = lo; i < hi; ++i)
+      for (std::size_t k = 0; k < 6; ++k) CHECK(acc[simd::acc_stride * i + k] == 0.0);
+  }
+}
+
 namespace {
 /// VelocityVerlet without its fused pass (before_force_packed): Simulation then packs the pair
 /// kernels' records in a pass of its own.

@@ -787,17 +787,34 @@ class Simulation {
     const double* m = ps_.mass.data();
     const double gx = cfg_.gravity.x(), gy = cfg_.gravity.y(), gz = cfg_.gravity.z();
     double* const cols[6] = {f0, f1, f2, t0, t1, t2};
+    const double* const base[6] = {e0, e1, e2, u0, u1, u2};
+    const double g[3] = {gx, gy, gz};
     GRANULE_OMP_FOR
     for (std::size_t b0 = 0; b0 < n; b0 += block) {
       const std::size_t b1 = std::min(n, b0 + block);
-      GRANULE_SIMD
-      for (std::size_t i = b0; i < b1; ++i) {
-        f0[i] = m[i] * gx + e0[i], f1[i] = m[i] * gy + e1[i], f2[i] = m[i] * gz + e2[i];
-        t0[i] = u0[i], t1[i] = u1[i], t2[i] = u2[i];
+      // runs of sub-blocks: those thread 0's candidates touch get m g + F_ext and thread 0's
+      // sums in one pass, the others m g + F_ext alone
+      const std::uint32_t m0 = scratch_[0].touched[b0 / block];
+      for (std::size_t s0 = 0; b0 + sub * s0 < b1;) {
+        const bool on = (m0 >> s0) & 1u;
+        std::size_t s1 = s0 + 1;
+        while (s1 < 32 && ((m0 >> s1) & 1u) == on) ++s1;
+        const std::size_t lo = b0 + sub * s0, hi = std::min(b1, b0 + sub * s1);
+        if (on) {
+          simd::set_and_drain(scratch_[0].acc.data(), lo, hi, cols, base, m, g);
+        } else {
+          GRANULE_SIMD
+          for (std::size_t i = lo; i < hi; ++i) {
+            f0[i] = m[i] * gx + e0[i], f1[i] = m[i] * gy + e1[i], f2[i] = m[i] * gz + e2[i];
+            t0[i] = u0[i], t1[i] = u1[i], t2[i] = u2[i];
+          }
+        }
+        s0 = s1;
       }
-      // then each thread's sums in thread order, over the sub-blocks its candidates touch (the
-      // other records are zero: skipping them changes no sum); the records read are cleared
-      for (int u = 0; u < team; ++u) {
+      // then the other threads' sums in thread order, over the sub-blocks their candidates
+      // touch (the other records are zero: skipping them changes no sum); the records read
+      // are cleared
+      for (int u = 1; u < team; ++u) {
         ThreadScratch& o = scratch_[static_cast<std::size_t>(u)];
         std::uint32_t m = o.touched[b0 / block];
         while (m != 0) {  // each run of touched sub-blocks in one call

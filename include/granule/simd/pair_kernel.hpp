@@ -568,4 +568,44 @@ inline void drain_accumulators(double* acc, std::size_t lo, std::size_t hi, doub
   }
 }
 
+/// The body forces and the first buffer in one pass over particles [lo, hi): for k < 3
+/// cols[k][i] = (m_i g_k + base[k][i]) + acc[acc_stride i + k], for k >= 3 cols[k][i] =
+/// base[k][i] + acc[..]; the records read are cleared. The same values as writing m g + base
+/// and then drain_accumulators (the product and its add as one FMA where the build contracts
+/// them, as that loop did: with AVX-512 explicitly), one pass over the columns fewer.
+inline void set_and_drain(double* acc, std::size_t lo, std::size_t hi, double* const* cols,
+                          const double* const* base, const double* m, const double (&g)[3]) {
+  static_assert(acc_stride == 8);
+  std::size_t i = lo;
+#if defined(__AVX512F__)
+  if constexpr (width == 8) {
+    const __m512d zero = _mm512_setzero_pd();
+    for (; i + 8 <= hi; i += 8) {
+      double* a = acc + acc_stride * i;
+      __m512d c[8];
+      transpose8(_mm512_load_pd(a), _mm512_load_pd(a + 8), _mm512_load_pd(a + 16), _mm512_load_pd(a + 24),
+                 _mm512_load_pd(a + 32), _mm512_load_pd(a + 40), _mm512_load_pd(a + 48),
+                 _mm512_load_pd(a + 56), c);
+      const __m512d mi = _mm512_loadu_pd(m + i);
+      for (std::size_t k = 0; k < 3; ++k) {
+        const __m512d body = _mm512_fmadd_pd(mi, _mm512_set1_pd(g[k]), _mm512_loadu_pd(base[k] + i));
+        _mm512_storeu_pd(cols[k] + i, _mm512_add_pd(body, c[k]));
+      }
+      for (std::size_t k = 3; k < 6; ++k)
+        _mm512_storeu_pd(cols[k] + i, _mm512_add_pd(_mm512_loadu_pd(base[k] + i), c[k]));
+      for (std::size_t l = 0; l < 8; ++l) _mm512_store_pd(a + 8 * l, zero);
+    }
+  }
+#endif
+  for (; i < hi; ++i) {
+    double* q = acc + acc_stride * i;
+    for (std::size_t k = 0; k < 3; ++k) {
+      const double body = m[i] * g[k] + base[k][i];
+      cols[k][i] = body + q[k];
+    }
+    for (std::size_t k = 3; k < 6; ++k) cols[k][i] = base[k][i] + q[k];
+    for (std::size_t k = 0; k < 6; ++k) q[k] = 0.0;
+  }
+}
+
 }  // namespace granule::simd
