@@ -623,6 +623,13 @@ class Simulation {
     Vec3 velocity;
   };
 
+  /// One sphere-plane contact (the plane's normal and zero velocity are common to all).
+  struct PlaneHit {
+    Index i;
+    std::size_t hist;  // WallContactStore::find_index
+    double overlap;
+  };
+
   struct PlaneTest {  // a plane wall's point and normal, for the pre-test
     Vec3 point, normal;
   };
@@ -633,6 +640,7 @@ class Simulation {
     std::vector<PairIndex> near_pairs;      // and their particle pairs, packed
     std::size_t near_count = 0;
     std::vector<WallHit> wall_hits;         // the current wall's contacts in this thread's range
+    std::vector<PlaneHit> plane_hits;       // the same for a plane (batched kernel)
     std::vector<Index> plane_near;          // particles of the range near a plane, plane by plane:
     std::size_t plane_start[9] = {};        // plane p's at [plane_start[p], plane_start[p + 1])
     PlaneTest planes[8];                    // the planes plane_near was listed for
@@ -1077,8 +1085,8 @@ class Simulation {
           sc.wall_hits[hits++] = hit;
         });
       };
-      // the particles whose flag has `bit`, then the wall's own exact test
-      const auto visit_flagged = [&](const std::uint8_t* flag, std::uint8_t bit) {
+      // the particles whose flag has `bit`, then the wall's own exact test (visit)
+      const auto visit_flagged = [&](const std::uint8_t* flag, std::uint8_t bit, auto&& visit) {
         const std::uint64_t bits = 0x0101010101010101ull * bit;
         const std::size_t lo = range.begin, hi = range.end;
         std::size_t i = lo;
@@ -1092,29 +1100,51 @@ class Simulation {
         for (; i < hi; ++i)
           if (flag[i] & bit) visit(i);
       };
-      bool tested = false;
+      bool tested = false, plane_hits = false;
       using WallType = std::remove_cvref_t<decltype(wall)>;
       if constexpr (std::is_same_v<WallType, Plane>) {
         const int p = plane_no++;
         if (p < 8) {
           tested = true;
           const auto bit = static_cast<std::uint8_t>(1u << p);
-          if (listed) {  // the plane's listed particles only (increasing index: the same visit order)
-            for (std::size_t q = sc.plane_start[p]; q < sc.plane_start[p + 1]; ++q) visit(sc.plane_near[q]);
-          } else {
-            visit_flagged(near_wall_.data(), bit);
-          }
+          // batched: Plane::for_each_contact's test and overlap, each contact kept as (particle,
+          // history, overlap); the plane's normal and (zero) velocity are the same for all
+          plane_hits = batched;
+          const auto plane_visit = [&](std::size_t i) {
+            const double d = wall.signed_distance(ps_.position.get(i));
+            if (d >= r[i]) return;
+            ++wcontacts;
+            if (hits == sc.plane_hits.size()) sc.plane_hits.emplace_back();
+            sc.plane_hits[hits++] = {static_cast<Index>(i),
+                                     wall_hist_.find_index(t, slot, static_cast<Index>(i), WallContact{}.key),
+                                     r[i] - d};
+          };
+          const auto each = [&](auto&& f) {
+            if (listed) {  // the plane's listed particles only (increasing index: the same visit order)
+              for (std::size_t q = sc.plane_start[p]; q < sc.plane_start[p + 1]; ++q) f(sc.plane_near[q]);
+            } else {
+              visit_flagged(near_wall_.data(), bit, f);
+            }
+          };
+          if (plane_hits) each(plane_visit);
+          else each(visit);
         }
       } else if constexpr (requires { wall.meridian_segment(); }) {
         tested = true;  // disks, cylinders, cone frusta
         revolved_pretest(wall.meridian_segment(), range.begin, range.end);
-        visit_flagged(near_revolved_.data(), 1);
+        visit_flagged(near_revolved_.data(), 1, visit);
       }
       if (!tested) {  // walls without a pre-test (and planes beyond the eighth)
         for (std::size_t i = range.begin; i < range.end; ++i) visit(i);
       }
-      if constexpr (simd::SimdContactModel<Model>)
+      if constexpr (simd::SimdContactModel<Model>) {
+        if constexpr (std::is_same_v<WallType, Plane>)
+          if (plane_hits) {
+            if (hits > 0) plane_batches<Commit>(t, sc, hits, wmat, wall.normal);
+            return;
+          }
         if (hits > 0) wall_batches<Commit>(t, sc, hits, wmat);
+      }
     });
     sc.wall_contacts = wcontacts;
   }
@@ -1138,8 +1168,6 @@ class Simulation {
   {
     constexpr std::size_t W = simd::width;
     const std::uint32_t* mat = ps_.material.data();
-    double *f0 = ps_.force.col(0), *f1 = ps_.force.col(1), *f2 = ps_.force.col(2);
-    double *t0 = ps_.torque.col(0), *t1 = ps_.torque.col(1), *t2 = ps_.torque.col(2);
     alignas(64) double normal[3][W], overlap[W], velocity[3][W];
     Index ii[W];
     History* hp[W];
@@ -1166,11 +1194,59 @@ class Simulation {
       simd::evaluate_geometry<Commit>(model_, params_(mat[hit[0].i], wmat),
                                       simd::wall_geometry(kin_.data(), ii, normal, overlap, velocity, cfg_.dt),
                                       hp, count, out);
-      for (std::size_t l = 0; l < count; ++l) {
-        const Index i = ii[l];
-        f0[i] += out.force[0][l], f1[i] += out.force[1][l], f2[i] += out.force[2][l];
-        t0[i] += out.torque_i[0][l], t1[i] += out.torque_i[1][l], t2[i] += out.torque_i[2][l];
+      add_wall_results(ii, out, count);
+    }
+  }
+  /// The batched kernel over a plane's hits: wall_batches with the normal broadcast and zero
+  /// wall velocity (the values Plane::for_each_contact gives every contact).
+  template <bool Commit>
+  void plane_batches(int t, ThreadScratch& sc, std::size_t hits, std::uint32_t wmat, const Vec3& normal)
+    requires simd::SimdContactModel<Model>
+  {
+    constexpr std::size_t W = simd::width;
+    const std::uint32_t* mat = ps_.material.data();
+    const Vec3T<simd::Batch> n(simd::Batch(normal.x()), simd::Batch(normal.y()), simd::Batch(normal.z()));
+    const Vec3T<simd::Batch> still(simd::Batch(0.0), simd::Batch(0.0), simd::Batch(0.0));
+    alignas(64) double overlap[W];
+    Index ii[W];
+    History* hp[W];
+    simd::BatchResult out;
+    for (std::size_t b = 0; b < hits; b += W) {
+      const std::size_t count = std::min(W, hits - b);
+      const PlaneHit* hit = sc.plane_hits.data() + b;
+      bool uniform = true;
+      for (std::size_t l = 0; l < count; ++l) uniform = uniform && mat[hit[l].i] == mat[hit[0].i];
+      if (!uniform) {
+        for (std::size_t l = 0; l < count; ++l)
+          wall_scalar(t, WallHit{hit[l].i, hit[l].hist, normal, hit[l].overlap, Vec3::Zero()}, wmat);
+        continue;
       }
+      for (std::size_t l = 0; l < W; ++l) {
+        const PlaneHit& c = hit[l < count ? l : 0];
+        ii[l] = c.i;
+        overlap[l] = c.overlap;
+        hp[l] = &wall_hist_.pending(t, c.hist);
+      }
+      // a plane's particles lie apart in memory: fetch the next batch's records meanwhile
+      for (std::size_t l = b + W; l < std::min(hits, b + 2 * W); ++l) {
+        const double* q = kin_.data() + simd::kin_stride * sc.plane_hits[l].i;
+        __builtin_prefetch(q);
+        __builtin_prefetch(q + 8);
+      }
+      simd::evaluate_geometry<Commit>(
+          model_, params_(mat[hit[0].i], wmat),
+          simd::wall_geometry(kin_.data(), ii, n, simd::Batch::load_aligned(overlap), still, cfg_.dt), hp, count, out);
+      add_wall_results(ii, out, count);
+    }
+  }
+  /// Adds a wall batch's lanes [0, count) to the force and torque columns, lane by lane.
+  void add_wall_results(const Index* ii, const simd::BatchResult& out, std::size_t count) {
+    double *f0 = ps_.force.col(0), *f1 = ps_.force.col(1), *f2 = ps_.force.col(2);
+    double *t0 = ps_.torque.col(0), *t1 = ps_.torque.col(1), *t2 = ps_.torque.col(2);
+    for (std::size_t l = 0; l < count; ++l) {
+      const Index i = ii[l];
+      f0[i] += out.force[0][l], f1[i] += out.force[1][l], f2[i] += out.force[2][l];
+      t0[i] += out.torque_i[0][l], t1[i] += out.torque_i[1][l], t2[i] += out.torque_i[2][l];
     }
   }
 

@@ -408,21 +408,18 @@ inline ContactGeometry<Batch> pair_geometry(const double* kin, const Index* ii, 
 }
 
 /// Geometry of `width` sphere-wall contacts (particles ii, packed records), as wall_geometry
-/// does for one; the wall's normal, overlap and velocity come per lane (SoA, lanes >= count
-/// repeat lane 0: the caller fills them).
-inline ContactGeometry<Batch> wall_geometry(const double* kin, const Index* ii,
-                                            const double (&normal)[3][width],
-                                            const double (&overlap)[width],
-                                            const double (&wall_velocity)[3][width], double dt) {
+/// does for one, given the wall's normal, overlap and velocity per lane as batches.
+inline ContactGeometry<Batch> wall_geometry(const double* kin, const Index* ii, const Vec3T<Batch>& normal,
+                                            Batch overlap, const Vec3T<Batch>& wall_velocity, double dt) {
   ContactGeometry<Batch> g;
   Vec3T<Batch> vr, wi;
   Batch ri, mi;
+  g.normal = normal;
 #if defined(__AVX512F__) && !defined(GRANULE_NO_HW_GATHER)
   __m512d t[8], w[8];
   load_records(kin, ii, t, w);
   for (Eigen::Index k = 0; k < 3; ++k) {
-    g.normal[k] = Batch::load_aligned(normal[k]);
-    vr[k] = Batch(t[4 + k]) - Batch::load_aligned(wall_velocity[k]);
+    vr[k] = Batch(t[4 + k]) - wall_velocity[k];
     wi[k] = Batch(w[k]);
   }
   ri = Batch(t[3]), mi = Batch(t[7]);
@@ -431,13 +428,12 @@ inline ContactGeometry<Batch> wall_geometry(const double* kin, const Index* ii,
   lane_offsets(ii, oi);
   for (std::size_t k = 0; k < 3; ++k) {
     const auto e = static_cast<Eigen::Index>(k);
-    g.normal[e] = Batch::load_aligned(normal[k]);
-    vr[e] = gather(kin, oi, 4 + k) - Batch::load_aligned(wall_velocity[k]);
+    vr[e] = gather(kin, oi, 4 + k) - wall_velocity[e];
     wi[e] = gather(kin, oi, 8 + k);
   }
   ri = gather(kin, oi, 3), mi = gather(kin, oi, 7);
 #endif
-  g.overlap = Batch::load_aligned(overlap);
+  g.overlap = overlap;
   g.r_eff = ri;
   g.m_eff = mi;
   g.arm_i = ri - 0.5 * g.overlap;
@@ -448,6 +444,19 @@ inline ContactGeometry<Batch> wall_geometry(const double* kin, const Index* ii,
   g.relative_angular_velocity = wi;
   g.dt = dt;
   return g;
+}
+/// The same with the normal, overlap and velocity per lane in arrays (SoA, lanes >= count
+/// repeat lane 0: the caller fills them).
+inline ContactGeometry<Batch> wall_geometry(const double* kin, const Index* ii,
+                                            const double (&normal)[3][width],
+                                            const double (&overlap)[width],
+                                            const double (&wall_velocity)[3][width], double dt) {
+  Vec3T<Batch> n, v;
+  for (Eigen::Index k = 0; k < 3; ++k) {
+    n[k] = Batch::load_aligned(normal[k]);
+    v[k] = Batch::load_aligned(wall_velocity[k]);
+  }
+  return wall_geometry(kin, ii, n, Batch::load_aligned(overlap), v, dt);
 }
 
 /// Evaluates the laws on a batch of `count` <= width contacts of geometry g (lanes >= count are
