@@ -1167,35 +1167,19 @@ class Simulation {
     requires simd::SimdContactModel<Model>
   {
     constexpr std::size_t W = simd::width;
-    const std::uint32_t* mat = ps_.material.data();
     alignas(64) double normal[3][W], overlap[W], velocity[3][W];
-    Index ii[W];
-    History* hp[W];
-    simd::BatchResult out;
-    for (std::size_t b = 0; b < hits; b += W) {
-      const std::size_t count = std::min(W, hits - b);
-      const WallHit* hit = sc.wall_hits.data() + b;
-      bool uniform = true;
-      for (std::size_t l = 0; l < count; ++l) uniform = uniform && mat[hit[l].i] == mat[hit[0].i];
-      if (!uniform) {
-        for (std::size_t l = 0; l < count; ++l) wall_scalar(t, hit[l], wmat);
-        continue;
-      }
-      for (std::size_t l = 0; l < W; ++l) {
-        const WallHit& c = hit[l < count ? l : 0];
-        ii[l] = c.i;
-        overlap[l] = c.overlap;
-        for (int k = 0; k < 3; ++k) {
-          normal[k][l] = c.normal[k];
-          velocity[k][l] = c.velocity[k];
-        }
-        hp[l] = &wall_hist_.pending(t, c.hist);
-      }
-      simd::evaluate_geometry<Commit>(model_, params_(mat[hit[0].i], wmat),
-                                      simd::wall_geometry(kin_.data(), ii, normal, overlap, velocity, cfg_.dt),
-                                      hp, count, out);
-      add_wall_results(ii, out, count);
-    }
+    wall_batch_loop<Commit>(t, sc.wall_hits.data(), hits, wmat, [](const WallHit& c) { return c; },
+                            [&](const WallHit* hit, std::size_t count, const Index* ii) {
+                              for (std::size_t l = 0; l < W; ++l) {
+                                const WallHit& c = hit[l < count ? l : 0];
+                                overlap[l] = c.overlap;
+                                for (int k = 0; k < 3; ++k) {
+                                  normal[k][l] = c.normal[k];
+                                  velocity[k][l] = c.velocity[k];
+                                }
+                              }
+                              return simd::wall_geometry(kin_.data(), ii, normal, overlap, velocity, cfg_.dt);
+                            });
   }
   /// The batched kernel over a plane's hits: wall_batches with the normal broadcast and zero
   /// wall velocity (the values Plane::for_each_contact gives every contact).
@@ -1204,38 +1188,51 @@ class Simulation {
     requires simd::SimdContactModel<Model>
   {
     constexpr std::size_t W = simd::width;
-    const std::uint32_t* mat = ps_.material.data();
     const Vec3T<simd::Batch> n(simd::Batch(normal.x()), simd::Batch(normal.y()), simd::Batch(normal.z()));
     const Vec3T<simd::Batch> still(simd::Batch(0.0), simd::Batch(0.0), simd::Batch(0.0));
     alignas(64) double overlap[W];
+    const PlaneHit* end = sc.plane_hits.data() + hits;
+    wall_batch_loop<Commit>(
+        t, sc.plane_hits.data(), hits, wmat,
+        [&](const PlaneHit& c) { return WallHit{c.i, c.hist, normal, c.overlap, Vec3::Zero()}; },
+        [&](const PlaneHit* hit, std::size_t count, const Index* ii) {
+          for (std::size_t l = 0; l < W; ++l) overlap[l] = hit[l < count ? l : 0].overlap;
+          // a plane's particles lie apart in memory: fetch the next batch's records meanwhile
+          for (const PlaneHit* q = hit + W; q < std::min(end, hit + 2 * W); ++q) {
+            const double* r = kin_.data() + simd::kin_stride * q->i;
+            __builtin_prefetch(r);
+            __builtin_prefetch(r + 8);
+          }
+          return simd::wall_geometry(kin_.data(), ii, n, simd::Batch::load_aligned(overlap), still, cfg_.dt);
+        });
+  }
+  /// The loop of both: batches of hits[0, count) (each with .i and .hist), a batch of mixed
+  /// materials through wall_scalar(as_wall_hit(hit)), the others through geometry(hit, count,
+  /// ii) and the batched laws.
+  template <bool Commit, class Hit, class AsWallHit, class Geometry>
+  void wall_batch_loop(int t, const Hit* hits, std::size_t n, std::uint32_t wmat, AsWallHit&& as_wall_hit,
+                       Geometry&& geometry) {
+    constexpr std::size_t W = simd::width;
+    const std::uint32_t* mat = ps_.material.data();
     Index ii[W];
     History* hp[W];
     simd::BatchResult out;
-    for (std::size_t b = 0; b < hits; b += W) {
-      const std::size_t count = std::min(W, hits - b);
-      const PlaneHit* hit = sc.plane_hits.data() + b;
+    for (std::size_t b = 0; b < n; b += W) {
+      const std::size_t count = std::min(W, n - b);
+      const Hit* hit = hits + b;
       bool uniform = true;
       for (std::size_t l = 0; l < count; ++l) uniform = uniform && mat[hit[l].i] == mat[hit[0].i];
       if (!uniform) {
-        for (std::size_t l = 0; l < count; ++l)
-          wall_scalar(t, WallHit{hit[l].i, hit[l].hist, normal, hit[l].overlap, Vec3::Zero()}, wmat);
+        for (std::size_t l = 0; l < count; ++l) wall_scalar(t, as_wall_hit(hit[l]), wmat);
         continue;
       }
       for (std::size_t l = 0; l < W; ++l) {
-        const PlaneHit& c = hit[l < count ? l : 0];
+        const Hit& c = hit[l < count ? l : 0];
         ii[l] = c.i;
-        overlap[l] = c.overlap;
         hp[l] = &wall_hist_.pending(t, c.hist);
       }
-      // a plane's particles lie apart in memory: fetch the next batch's records meanwhile
-      for (std::size_t l = b + W; l < std::min(hits, b + 2 * W); ++l) {
-        const double* q = kin_.data() + simd::kin_stride * sc.plane_hits[l].i;
-        __builtin_prefetch(q);
-        __builtin_prefetch(q + 8);
-      }
-      simd::evaluate_geometry<Commit>(
-          model_, params_(mat[hit[0].i], wmat),
-          simd::wall_geometry(kin_.data(), ii, n, simd::Batch::load_aligned(overlap), still, cfg_.dt), hp, count, out);
+      simd::evaluate_geometry<Commit>(model_, params_(mat[hit[0].i], wmat), geometry(hit, count, ii), hp, count,
+                                      out);
       add_wall_results(ii, out, count);
     }
   }

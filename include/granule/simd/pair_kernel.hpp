@@ -546,6 +546,17 @@ inline void accumulate_batch(double* acc, const Index* ii, const Index* jj, cons
   }
 }
 
+#if defined(__AVX512F__)
+/// Eight accumulation records from a as columns (c[k][l] = a[acc_stride l + k]; c[6], c[7] the
+/// padding), the records cleared for the next step.
+[[gnu::always_inline]] inline void take_records8(double* a, __m512d* c) {
+  transpose8(_mm512_load_pd(a), _mm512_load_pd(a + 8), _mm512_load_pd(a + 16), _mm512_load_pd(a + 24),
+             _mm512_load_pd(a + 32), _mm512_load_pd(a + 40), _mm512_load_pd(a + 48), _mm512_load_pd(a + 56), c);
+  const __m512d zero = _mm512_setzero_pd();
+  for (std::size_t l = 0; l < 8; ++l) _mm512_store_pd(a + 8 * l, zero);
+}
+#endif
+
 /// Adds the accumulation records of particles [lo, hi) to the force and torque columns
 /// (cols[c][i] += acc[acc_stride i + c], c < 6) and clears the records for the next step. One
 /// add per value, as one particle at a time (the same sums bit for bit); with AVX-512 eight
@@ -555,16 +566,11 @@ inline void drain_accumulators(double* acc, std::size_t lo, std::size_t hi, doub
   std::size_t i = lo;
 #if defined(__AVX512F__)
   if constexpr (width == 8) {
-    const __m512d zero = _mm512_setzero_pd();
     for (; i + 8 <= hi; i += 8) {
-      double* a = acc + acc_stride * i;
       __m512d c[8];
-      transpose8(_mm512_load_pd(a), _mm512_load_pd(a + 8), _mm512_load_pd(a + 16), _mm512_load_pd(a + 24),
-                 _mm512_load_pd(a + 32), _mm512_load_pd(a + 40), _mm512_load_pd(a + 48),
-                 _mm512_load_pd(a + 56), c);
+      take_records8(acc + acc_stride * i, c);
       for (std::size_t k = 0; k < 6; ++k)
         _mm512_storeu_pd(cols[k] + i, _mm512_add_pd(_mm512_loadu_pd(cols[k] + i), c[k]));
-      for (std::size_t l = 0; l < 8; ++l) _mm512_store_pd(a + 8 * l, zero);
     }
   }
 #endif
@@ -588,13 +594,9 @@ inline void set_and_drain(double* acc, std::size_t lo, std::size_t hi, double* c
   std::size_t i = lo;
 #if defined(__AVX512F__)
   if constexpr (width == 8) {
-    const __m512d zero = _mm512_setzero_pd();
     for (; i + 8 <= hi; i += 8) {
-      double* a = acc + acc_stride * i;
       __m512d c[8];
-      transpose8(_mm512_load_pd(a), _mm512_load_pd(a + 8), _mm512_load_pd(a + 16), _mm512_load_pd(a + 24),
-                 _mm512_load_pd(a + 32), _mm512_load_pd(a + 40), _mm512_load_pd(a + 48),
-                 _mm512_load_pd(a + 56), c);
+      take_records8(acc + acc_stride * i, c);
       const __m512d mi = _mm512_loadu_pd(m + i);
       for (std::size_t k = 0; k < 3; ++k) {
         const __m512d body = _mm512_fmadd_pd(mi, _mm512_set1_pd(g[k]), _mm512_loadu_pd(base[k] + i));
@@ -602,7 +604,6 @@ inline void set_and_drain(double* acc, std::size_t lo, std::size_t hi, double* c
       }
       for (std::size_t k = 3; k < 6; ++k)
         _mm512_storeu_pd(cols[k] + i, _mm512_add_pd(_mm512_loadu_pd(base[k] + i), c[k]));
-      for (std::size_t l = 0; l < 8; ++l) _mm512_store_pd(a + 8 * l, zero);
     }
   }
 #endif
