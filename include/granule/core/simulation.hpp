@@ -977,11 +977,11 @@ class Simulation {
     });
   }
   /// The planes' pre-test of this thread's particles [lo, hi) for a step. With near lists
-  /// (Commit steps), the particles within r + margin/2 of plane p are listed in
-  /// sc.plane_near (plane p's part: plane_start) when the near lists are built (or the planes changed): until the next
-  /// build no particle moves more than margin/2, so no other can touch the plane, and only the
-  /// listed ones go to its exact test. Returns whether the lists apply (else every particle of
-  /// the range was pre-tested into near_wall_).
+  /// (Commit steps), the particles within r + margin/2 of plane p are listed in sc.plane_near
+  /// (plane p's part: plane_start) when the near lists are built (or the planes changed):
+  /// until the next build no particle moves more than margin/2, so no other can touch the
+  /// plane, and only the listed ones go to its exact test. Returns whether the lists apply
+  /// (else every particle of the range was pre-tested into near_wall_).
   template <bool Commit>
   bool plane_pretest_step(ThreadScratch& sc, const PlaneTest* pl, int np, std::size_t lo, std::size_t hi) {
     if (!Commit || !(near_margin_ > 0.0) || np == 0) {
