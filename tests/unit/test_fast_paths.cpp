@@ -259,6 +259,12 @@ TEST_CASE("set_and_drain = body force, then drain_accumulators, bit for bit; the
       for (std::size_t k = 0; k < 3; ++k) cols_ref[k][i] = m[i] * g[k] + base[k][i];
       for (std::size_t k = 3; k < 6; ++k) cols_ref[k][i] = base[k][i];
     }
+    // the body terms alone (the sub-blocks no candidate of thread 0 touches) = that loop too
+    std::vector<double> body(6 * n, -7.0);
+    double* cols_body[6];
+    for (std::size_t k = 0; k < 6; ++k) cols_body[k] = body.data() + k * n;
+    simd::sum_columns<simd::SumMode::set>(nullptr, lo, hi, cols_body, base, m.data(), g);
+    for (std::size_t q = 0; q < body.size(); ++q) CHECK(body[q] == ref[q]);  // exact
     simd::drain_accumulators(acc_ref.data(), lo, hi, cols_ref);
     for (std::size_t q = 0; q < fast.size(); ++q) CHECK(fast[q] == ref[q]);  // exact
     for (std::size_t q = 0; q < acc.size(); ++q) CHECK(acc[q] == acc_ref[q]);

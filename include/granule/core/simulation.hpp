@@ -811,11 +811,7 @@ class Simulation {
         if (on) {
           simd::set_and_drain(scratch_[0].acc.data(), lo, hi, cols, base, m, g);
         } else {
-          GRANULE_SIMD
-          for (std::size_t i = lo; i < hi; ++i) {
-            f0[i] = m[i] * gx + e0[i], f1[i] = m[i] * gy + e1[i], f2[i] = m[i] * gz + e2[i];
-            t0[i] = u0[i], t1[i] = u1[i], t2[i] = u2[i];
-          }
+          simd::sum_columns<simd::SumMode::set>(nullptr, lo, hi, cols, base, m, g);
         }
         s0 = s1;
       }
@@ -1111,13 +1107,12 @@ class Simulation {
           // history, overlap); the plane's normal and (zero) velocity are the same for all
           plane_hits = batched;
           const auto plane_visit = [&](std::size_t i) {
-            const double d = wall.signed_distance(ps_.position.get(i));
-            if (d >= r[i]) return;
-            ++wcontacts;
-            if (hits == sc.plane_hits.size()) sc.plane_hits.emplace_back();
-            sc.plane_hits[hits++] = {static_cast<Index>(i),
-                                     wall_hist_.find_index(t, slot, static_cast<Index>(i), WallContact{}.key),
-                                     r[i] - d};
+            wall.for_each_contact(ps_.position.get(i), r[i], [&](const WallContact& c) {
+              ++wcontacts;
+              if (hits == sc.plane_hits.size()) sc.plane_hits.emplace_back();
+              sc.plane_hits[hits++] = {static_cast<Index>(i),
+                                       wall_hist_.find_index(t, slot, static_cast<Index>(i), c.key), c.overlap};
+            });
           };
           const auto each = [&](auto&& f) {
             if (listed) {  // the plane's listed particles only (increasing index: the same visit order)

@@ -557,65 +557,67 @@ inline void accumulate_batch(double* acc, const Index* ii, const Index* jj, cons
 }
 #endif
 
-/// Adds the accumulation records of particles [lo, hi) to the force and torque columns
-/// (cols[c][i] += acc[acc_stride i + c], c < 6) and clears the records for the next step. One
-/// add per value, as one particle at a time (the same sums bit for bit); with AVX-512 eight
-/// records at a time are transposed to columns.
-inline void drain_accumulators(double* acc, std::size_t lo, std::size_t hi, double* const* cols) {
+/// The force sums' three passes over particles [lo, hi) and the six columns (fx fy fz tx ty tz):
+/// add: cols += the accumulation records; set: cols = the body terms, m g + base for k < 3 and
+/// base for k >= 3 (base: external forces and torques); set_add: both in one pass, cols = body
+/// + records. The records read are cleared. One add per value and the body's product and add
+/// as one FMA where the build contracts them (with AVX-512 explicitly): every mode gives the
+/// same bits as set, then add.
+enum class SumMode { add, set, set_add };
+template <SumMode Mode>
+inline void sum_columns(double* acc, std::size_t lo, std::size_t hi, double* const* cols,
+                        const double* const* base = nullptr, const double* m = nullptr,
+                        const double* g = nullptr) {
   static_assert(acc_stride == 8);
+  constexpr bool set = Mode != SumMode::add, add = Mode != SumMode::set;
   std::size_t i = lo;
 #if defined(__AVX512F__)
   if constexpr (width == 8) {
     for (; i + 8 <= hi; i += 8) {
       __m512d c[8];
-      take_records8(acc + acc_stride * i, c);
-      for (std::size_t k = 0; k < 6; ++k)
-        _mm512_storeu_pd(cols[k] + i, _mm512_add_pd(_mm512_loadu_pd(cols[k] + i), c[k]));
+      if constexpr (add) take_records8(acc + acc_stride * i, c);
+      const __m512d mi = set ? _mm512_loadu_pd(m + i) : _mm512_setzero_pd();
+      for (std::size_t k = 0; k < 6; ++k) {
+        __m512d v;
+        if constexpr (set) {
+          v = _mm512_loadu_pd(base[k] + i);
+          if (k < 3) v = _mm512_fmadd_pd(mi, _mm512_set1_pd(g[k]), v);
+        } else {
+          v = _mm512_loadu_pd(cols[k] + i);
+        }
+        if constexpr (add) v = _mm512_add_pd(v, c[k]);
+        _mm512_storeu_pd(cols[k] + i, v);
+      }
     }
   }
 #endif
   for (; i < hi; ++i) {
-    double* q = acc + acc_stride * i;
     for (std::size_t k = 0; k < 6; ++k) {
-      cols[k][i] += q[k];
-      q[k] = 0.0;
+      double v;
+      if constexpr (set) {
+        v = k < 3 ? m[i] * g[k] + base[k][i] : base[k][i];
+      } else {
+        v = cols[k][i];
+      }
+      if constexpr (add) {
+        double* q = acc + acc_stride * i;
+        v += q[k];
+        q[k] = 0.0;
+      }
+      cols[k][i] = v;
     }
   }
 }
 
-/// The body forces and the first buffer in one pass over particles [lo, hi): for k < 3
-/// cols[k][i] = (m_i g_k + base[k][i]) + acc[acc_stride i + k], for k >= 3 cols[k][i] =
-/// base[k][i] + acc[..]; the records read are cleared. The same values as writing m g + base
-/// and then drain_accumulators (the product and its add as one FMA where the build contracts
-/// them, as that loop did: with AVX-512 explicitly), one pass over the columns fewer.
+/// cols += the accumulation records of particles [lo, hi), which are cleared (sum_columns).
+inline void drain_accumulators(double* acc, std::size_t lo, std::size_t hi, double* const* cols) {
+  sum_columns<SumMode::add>(acc, lo, hi, cols);
+}
+/// cols = m g + base (k < 3), base (k >= 3), plus the records, which are cleared: the body terms
+/// and the first buffer in one pass (sum_columns).
 inline void set_and_drain(double* acc, std::size_t lo, std::size_t hi, double* const* cols,
                           const double* const* base, const double* m, const double (&g)[3]) {
-  static_assert(acc_stride == 8);
-  std::size_t i = lo;
-#if defined(__AVX512F__)
-  if constexpr (width == 8) {
-    for (; i + 8 <= hi; i += 8) {
-      __m512d c[8];
-      take_records8(acc + acc_stride * i, c);
-      const __m512d mi = _mm512_loadu_pd(m + i);
-      for (std::size_t k = 0; k < 3; ++k) {
-        const __m512d body = _mm512_fmadd_pd(mi, _mm512_set1_pd(g[k]), _mm512_loadu_pd(base[k] + i));
-        _mm512_storeu_pd(cols[k] + i, _mm512_add_pd(body, c[k]));
-      }
-      for (std::size_t k = 3; k < 6; ++k)
-        _mm512_storeu_pd(cols[k] + i, _mm512_add_pd(_mm512_loadu_pd(base[k] + i), c[k]));
-    }
-  }
-#endif
-  for (; i < hi; ++i) {
-    double* q = acc + acc_stride * i;
-    for (std::size_t k = 0; k < 3; ++k) {
-      const double body = m[i] * g[k] + base[k][i];
-      cols[k][i] = body + q[k];
-    }
-    for (std::size_t k = 3; k < 6; ++k) cols[k][i] = base[k][i] + q[k];
-    for (std::size_t k = 0; k < 6; ++k) q[k] = 0.0;
-  }
+  sum_columns<SumMode::set_add>(acc, lo, hi, cols, base, m, g);
 }
 
 }  // namespace granule::simd
