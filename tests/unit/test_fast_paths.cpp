@@ -229,6 +229,91 @@ TEST_CASE("accumulate_batch adds a batch's results exactly as one contact at a t
     }
 }
 
+TEST_CASE("packed kernel: two batches as one Pack<2> = the two batches one by one, bit for bit") {
+  // evaluate_pairs_packed interleaves the two batches' instructions but gives every lane the
+  // operations of evaluate_pairs in the same order: forces, torques and the advanced tangential
+  // history must be the same bits. Random pairs of overlapping spheres (1:5 radii, some at rest
+  // so that the history's tiny-value scaling and the zero-spin branch of CDT are taken, some
+  // sliding, some sticking: mu 0.5 with random history), with and without commit.
+  static_assert(simd::PackedContactModel<FastModel>);
+  static_assert(simd::PackedContactModel<Contact<Hertz, NoFriction, NoRolling>>);
+  static_assert(!simd::PackedContactModel<Contact<Hooke, Mindlin, Cdt>>);
+  constexpr std::size_t W = simd::width, L = 2 * W, n = 2 * L;
+  std::mt19937_64 rng(17);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  aligned_vector<double> kin(simd::kin_stride * n);
+  for (std::size_t i = 0; i < n; ++i) {
+    double* q = kin.data() + simd::kin_stride * i;
+    const double r = (0.2 + 0.8 * std::abs(u(rng))) * 1e-3;
+    const bool still = i % 5 == 0;
+    q[0] = u(rng) * 1e-3, q[1] = u(rng) * 1e-3, q[2] = u(rng) * 1e-3, q[3] = r;
+    for (int c = 0; c < 3; ++c) q[4 + c] = still ? 0.0 : u(rng) * 0.1;
+    q[7] = 7980.0 * 4.0 / 3.0 * pi * r * r * r;
+    for (int c = 0; c < 3; ++c) q[8 + c] = still ? 0.0 : u(rng) * 50.0;
+    q[11] = 0.0;
+  }
+  // pairs (i, j) that overlap, each particle in one pair (so that placing one pair cannot pull
+  // another apart): j at a distance below r_i + r_j from i along a random axis
+  Index ii[L], jj[L];
+  for (std::size_t l = 0; l < L; ++l) {
+    ii[l] = static_cast<Index>(2 * l + 1);
+    jj[l] = static_cast<Index>(2 * l);
+    double* a = kin.data() + simd::kin_stride * ii[l];
+    double* b = kin.data() + simd::kin_stride * jj[l];
+    Vec3 e(u(rng), u(rng), u(rng));
+    e.normalize();
+    const double dist = (a[3] + b[3]) * (0.9 + 0.099 * std::abs(u(rng)));
+    for (int c = 0; c < 3; ++c) b[c] = a[c] - dist * e[c];
+  }
+  FastModel model = settle_box_model();
+  const FastModel::Params p = model.make_params(
+      {.a = {.young = 1e7, .poisson = 0.267, .density = 7980},
+       .b = {.young = 1e7, .poisson = 0.267, .density = 7980},
+       .pair = {.restitution = 0.3, .sliding = 0.5, .rolling = 0.5}});
+  for (bool commit : {false, true}) {
+    CAPTURE(commit);
+    std::vector<FastModel::History> h0(L);
+    for (std::size_t l = 0; l < L; ++l) {
+      const double s = l % 3 == 0 ? 1e-160 : (l % 3 == 1 ? 1e-7 : 1e-4);  // tiny, sticking, sliding
+      h0[l].t.displacement = Vec3(u(rng), u(rng), u(rng)) * s;
+    }
+    std::vector<FastModel::History> h1 = h0, h2 = h0;
+    FastModel::History* p1[L];
+    FastModel::History* p2[L];
+    for (std::size_t l = 0; l < L; ++l) p1[l] = &h1[l], p2[l] = &h2[l];
+    simd::BatchResult one[2], two[2];
+    if (commit) {
+      simd::evaluate_pairs<true>(model, p, kin.data(), ii, jj, p1, W, 5e-6, one[0]);
+      simd::evaluate_pairs<true>(model, p, kin.data(), ii + W, jj + W, p1 + W, W, 5e-6, one[1]);
+      simd::evaluate_pairs_packed<true, 2>(model, p, kin.data(), ii, jj, p2, 5e-6, two);
+    } else {
+      simd::evaluate_pairs<false>(model, p, kin.data(), ii, jj, p1, W, 5e-6, one[0]);
+      simd::evaluate_pairs<false>(model, p, kin.data(), ii + W, jj + W, p1 + W, W, 5e-6, one[1]);
+      simd::evaluate_pairs_packed<false, 2>(model, p, kin.data(), ii, jj, p2, 5e-6, two);
+    }
+    for (std::size_t q = 0; q < 2; ++q) {
+      // the three arrays, not the struct (its alignment padding is not written)
+      CHECK(std::memcmp(one[q].force, two[q].force, sizeof(one[q].force)) == 0);
+      CHECK(std::memcmp(one[q].torque_i, two[q].torque_i, sizeof(one[q].torque_i)) == 0);
+      CHECK(std::memcmp(one[q].torque_j, two[q].torque_j, sizeof(one[q].torque_j)) == 0);
+      for (std::size_t l = 0; l < W; ++l) {  // every lane a real contact: a finite push
+        const Vec3 f(one[q].force[0][l], one[q].force[1][l], one[q].force[2][l]);
+        CHECK(std::isfinite(f.norm()));
+        CHECK(f.norm() > 0.0);
+      }
+    }
+    for (std::size_t l = 0; l < L; ++l) {
+      CAPTURE(l);
+      CHECK(std::memcmp(&h1[l], &h2[l], sizeof(FastModel::History)) == 0);
+    }
+    // with commit the history moved in every lane (the comparison above is not of untouched
+    // copies); without, it was only read
+    std::size_t moved = 0;
+    for (std::size_t l = 0; l < L; ++l) moved += h2[l].t.displacement != h0[l].t.displacement ? 1 : 0;
+    CHECK(moved == (commit ? L : 0));
+  }
+}
+
 TEST_CASE("set_and_drain = body force, then drain_accumulators, bit for bit; the records read are cleared") {
   // The force sums give the sub-blocks thread 0 touched m g + F_ext and thread 0's buffer in one
   // pass (simd::set_and_drain); it must equal the two passes it replaces, for any range (the

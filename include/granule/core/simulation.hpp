@@ -777,8 +777,10 @@ class Simulation {
       cnt += simd::close_pairs(list, numbers, s0, std::min(last, s0 + slice), kin, 0.0,
                                sc.contacts.data() + cnt, end_contact);
       if constexpr (simd::SimdContactModel<Model>)
-        if (batched) b = pair_batches<Commit>(sc, acc, b, cnt);
+        if (batched) b = pair_batches<Commit>(sc, acc, b, cnt, false);
     }
+    if constexpr (simd::SimdContactModel<Model>)
+      if (batched) b = pair_batches<Commit>(sc, acc, b, cnt, true);
     sc.count = cnt;
     for (; b < cnt; ++b) pair_scalar<Commit>(sc.contacts[b], acc);
 
@@ -870,35 +872,34 @@ class Simulation {
     accumulate(acc, i, j, res.force.data(), res.torque_i.data(), res.torque_j.data());
   }
 
-  /// The batched kernel over this thread's contacts [from, to), simd::width at a time; a batch
-  /// whose lanes mix material pairs runs through the scalar kernel. Returns the end of the
-  /// contacts done (the rest, fewer than one batch, wait for the next slice or the scalar
-  /// kernel; the order of the sums is unchanged).
+  /// The batched kernel over this thread's contacts [from, to), P batches of simd::width at a
+  /// time where the laws allow it (simd::Pack: the P batches' dependency chains interleaved),
+  /// else one; a batch whose lanes mix material pairs runs through the scalar kernel. Returns
+  /// the end of the contacts done: the rest, fewer than P batches (`last`: fewer than one),
+  /// waits for the next slice or the scalar kernel. The batches, their lanes and the order of
+  /// the sums do not depend on P.
   template <bool Commit>
-  std::size_t pair_batches(ThreadScratch& sc, double* acc, std::size_t from, std::size_t to)
+  std::size_t pair_batches(ThreadScratch& sc, double* acc, std::size_t from, std::size_t to, bool last)
     requires simd::SimdContactModel<Model>
   {
     constexpr std::size_t W = simd::width;
+    constexpr std::size_t P = simd::PackedContactModel<Model> ? 2 : 1;
     const auto pairs = search_.pairs();
     const std::uint32_t* mat = ps_.material.data();
-    const std::size_t full = from + (to - from) / W * W;
-    Index ii[W], jj[W];
-    History* hp[W];
-    History copies[W];
-    simd::BatchResult out;
-    for (std::size_t b = from; b < full; b += W) {
-      const std::uint32_t* ks = sc.contacts.data() + b;
+    const std::size_t full = from + (to - from) / (last ? W : P * W) * (last ? W : P * W);
+    Index ii[P * W], jj[P * W];
+    History* hp[P * W];
+    History copies[P * W];
+    simd::BatchResult out[P];
+    // lanes [0, n) from contacts ks: indices, and whether they share one material pair
+    const auto lanes = [&](const std::uint32_t* ks, std::size_t n) {
       bool uniform = true;
-      for (std::size_t l = 0; l < W; ++l) {
+      for (std::size_t l = 0; l < n; ++l) {
         ii[l] = pairs[ks[l]].i;
         jj[l] = pairs[ks[l]].j;
         uniform = uniform && mat[ii[l]] == mat[ii[0]] && mat[jj[l]] == mat[jj[0]];
       }
-      if (!uniform) {
-        for (std::size_t l = 0; l < W; ++l) pair_scalar<Commit>(ks[l], acc);
-        continue;
-      }
-      for (std::size_t l = 0; l < W; ++l) {
+      for (std::size_t l = 0; uniform && l < n; ++l) {
         if constexpr (Commit) {
           hp[l] = &pair_hist_.touch(ks[l]);
         } else {
@@ -906,9 +907,27 @@ class Simulation {
           hp[l] = &copies[l];
         }
       }
+      return uniform;
+    };
+    std::size_t b = from;
+    if constexpr (P > 1) {
+      for (; b + P * W <= full; b += P * W) {
+        const std::uint32_t* ks = sc.contacts.data() + b;
+        if (!lanes(ks, P * W)) break;  // mixed materials: batch by batch from here
+        simd::evaluate_pairs_packed<Commit, P>(model_, params_(mat[ii[0]], mat[jj[0]]), kin_.data(),
+                                               ii, jj, hp, cfg_.dt, out);
+        for (std::size_t q = 0; q < P; ++q) simd::accumulate_batch(acc, ii + W * q, jj + W * q, out[q], W);
+      }
+    }
+    for (; b < full; b += W) {
+      const std::uint32_t* ks = sc.contacts.data() + b;
+      if (!lanes(ks, W)) {
+        for (std::size_t l = 0; l < W; ++l) pair_scalar<Commit>(ks[l], acc);
+        continue;
+      }
       simd::evaluate_pairs<Commit>(model_, params_(mat[ii[0]], mat[jj[0]]), kin_.data(), ii, jj,
-                                   hp, W, cfg_.dt, out);
-      simd::accumulate_batch(acc, ii, jj, out, W);
+                                   hp, W, cfg_.dt, out[0]);
+      simd::accumulate_batch(acc, ii, jj, out[0], W);
     }
     return full;
   }

@@ -15,11 +15,14 @@
 #include <granule/contact/geometry.hpp>
 #include <granule/contact/hooke.hpp>
 #include <granule/contact/mindlin.hpp>
+#include <granule/contact/no_friction.hpp>
+#include <granule/contact/no_rolling.hpp>
 #include <granule/contact/results.hpp>
 #include <granule/core/particles.hpp>
 #include <granule/parallel/omp.hpp>
 #include <granule/simd/batch.hpp>
 #include <granule/simd/fast_math.hpp>
+#include <granule/simd/pack.hpp>
 #include <granule/simd/records.hpp>
 #include <granule/contact/hertz.hpp>
 #include <granule/contact/cdt.hpp>
@@ -131,13 +134,15 @@ template <class L>
           }
 struct BatchTangential<L> {
   using History = NoHistory;
+  template <class B>
+  using HistoryOf = NoHistory;
   template <class H>
-  static void load(History&, H* const*, std::size_t) {}
+  static void load(History&, H* const*, std::size_t = 0) {}
   template <class H>
-  static void store(const History&, H* const*, std::size_t) {}
-  static TangentialForce<Batch> force(const L& law, const ContactGeometry<Batch>& g,
-                                      const typename L::Params& p, const NormalForce<Batch>& fn,
-                                      History& h) {
+  static void store(const History&, H* const*, std::size_t = 0) {}
+  template <class B>
+  static TangentialForce<B> force(const L& law, const ContactGeometry<B>& g, const typename L::Params& p,
+                                  const NormalForce<B>& fn, History& h) {
     return law.force(g, p, fn, h);
   }
 };
@@ -145,9 +150,28 @@ struct BatchTangential<L> {
 /// Mindlin (LIGGGHTS tangential history), batched: the same steps as Mindlin::force.
 template <>
 struct BatchTangential<Mindlin> {
-  struct History {
-    Vec3T<Batch> displacement;
+  template <class B>
+  struct HistoryOf {
+    Vec3T<B> displacement;
   };
+  using History = HistoryOf<Batch>;
+  /// The same for a Pack: N loads of width lanes each (all lanes full).
+  template <class H, std::size_t N>
+  static void load(HistoryOf<Pack<N>>& b, H* const* h) {
+    for (std::size_t q = 0; q < N; ++q) {
+      History one;
+      load(one, h + width * q, width);
+      for (Eigen::Index k = 0; k < 3; ++k) b.displacement[k].v[q] = one.displacement[k];
+    }
+  }
+  template <class H, std::size_t N>
+  static void store(const HistoryOf<Pack<N>>& b, H* const* h) {
+    for (std::size_t q = 0; q < N; ++q) {
+      History one;
+      for (Eigen::Index k = 0; k < 3; ++k) one.displacement[k] = b.displacement[k].v[q];
+      store(one, h + width * q, width);
+    }
+  }
   /// h[l]->displacement for lanes l < count (the others repeat lane 0).
   template <class H>
   static void load(History& b, H* const* h, std::size_t count);
@@ -165,22 +189,21 @@ struct BatchTangential<Mindlin> {
     for (int k = 0; k < 3; ++k) b.displacement[k].store_aligned(c[k]);
     for (std::size_t l = 0; l < count; ++l) h[l]->displacement = Vec3(c[0][l], c[1][l], c[2][l]);
   }
-  static TangentialForce<Batch> force(const Mindlin&, const ContactGeometry<Batch>& g,
-                                      const Mindlin::Params& p, const NormalForce<Batch>& fn,
-                                      History& h) {
+  template <class B>
+  static TangentialForce<B> force(const Mindlin&, const ContactGeometry<B>& g, const Mindlin::Params& p,
+                                  const NormalForce<B>& fn, HistoryOf<B>& h) {
     using xsimd::abs;
-    using xsimd::sqrt;
-    Vec3T<Batch>& s = h.displacement;
+    Vec3T<B>& s = h.displacement;
     s += g.tangential_velocity * g.dt;
     s -= s.dot(g.normal) * g.normal;
     // |F_shear| > F_friction compared as squares, and F_friction / |F_shear| as one rsqrt of
     // (kt |s|)^2: one dependent root-and-divide chain fewer than sqrt then divide
-    const Batch f_shear2 = (fn.kt * fn.kt) * s.squaredNorm();
-    const Batch f_friction = p.sliding * abs(fn.total);
-    const Vec3T<Batch> spring = -fn.kt * s;
+    const B f_shear2 = (fn.kt * fn.kt) * s.squaredNorm();
+    const B f_friction = p.sliding * abs(fn.total);
+    const Vec3T<B> spring = -fn.kt * s;
     const auto sliding = f_shear2 > f_friction * f_friction;  // then f_shear2 > 0
-    const Batch ratio = select(sliding, f_friction * rsqrt(select(sliding, f_shear2, Batch(1.0))), Batch(1.0));
-    const Batch damping = select(sliding, Batch(0.0), fn.gamma_t);
+    const B ratio = select(sliding, f_friction * rsqrt(select(sliding, f_shear2, B(1.0))), B(1.0));
+    const B damping = select(sliding, B(0.0), fn.gamma_t);
     s *= ratio;
     return {ratio * spring - damping * g.tangential_velocity};
   }
@@ -206,7 +229,8 @@ void BatchTangential<Mindlin>::load(History& b, H* const* h, std::size_t count) 
 /// Hertz has a restatement with the divider-free square roots of fast_math.hpp.
 template <class L>
 struct BatchNormal {
-  static NormalForce<Batch> force(const L& law, const ContactGeometry<Batch>& g, const typename L::Params& p) {
+  template <class B>
+  static NormalForce<B> force(const L& law, const ContactGeometry<B>& g, const typename L::Params& p) {
     return law.force(g, p);
   }
 };
@@ -214,20 +238,21 @@ struct BatchNormal {
 /// sqrt(St m*) = sqrt(4 G*/E*) sqrt(Sn m*) (St / Sn = 4 G*/E*), one root fewer.
 template <>
 struct BatchNormal<Hertz> {
-  static NormalForce<Batch> force(const Hertz& law, const ContactGeometry<Batch>& g, const Hertz::Params& p) {
+  template <class B>
+  static NormalForce<B> force(const Hertz& law, const ContactGeometry<B>& g, const Hertz::Params& p) {
     constexpr double sqrt_5_6 = 0.91287092917527685576;  // sqrt(5/6)
-    const Batch sqrtval = sqrt_nonneg(g.r_eff * g.overlap);
-    const Batch sn = (2.0 * p.young_eff) * sqrtval;
-    const Batch st = (8.0 * p.shear_eff) * sqrtval;
-    const Batch kn = ((4.0 / 3.0) * p.young_eff) * sqrtval;
-    const Batch root_sn_m = sqrt_nonneg(sn * g.m_eff);
-    const Batch gamma_n = (-2.0 * sqrt_5_6 * p.beta) * root_sn_m;
-    const Batch gamma_t = law.tangential_damping
-                              ? Batch((-2.0 * sqrt_5_6 * p.beta * std::sqrt(4.0 * p.shear_eff / p.young_eff)) * root_sn_m)
-                              : Batch(0.0);
-    const Batch elastic = kn * g.overlap;
-    Batch total = elastic - gamma_n * g.normal_velocity;
-    if (law.limit_force) total = xsimd::select(total < Batch(0.0), Batch(0.0), total);
+    const B sqrtval = sqrt_nonneg(g.r_eff * g.overlap);
+    const B sn = (2.0 * p.young_eff) * sqrtval;
+    const B st = (8.0 * p.shear_eff) * sqrtval;
+    const B kn = ((4.0 / 3.0) * p.young_eff) * sqrtval;
+    const B root_sn_m = sqrt_nonneg(sn * g.m_eff);
+    const B gamma_n = (-2.0 * sqrt_5_6 * p.beta) * root_sn_m;
+    const B gamma_t = law.tangential_damping
+                          ? B((-2.0 * sqrt_5_6 * p.beta * std::sqrt(4.0 * p.shear_eff / p.young_eff)) * root_sn_m)
+                          : B(0.0);
+    const B elastic = kn * g.overlap;
+    B total = elastic - gamma_n * g.normal_velocity;
+    if (law.limit_force) total = select(total < B(0.0), B(0.0), total);
     return {total, elastic, kn, st, gamma_n, gamma_t};
   }
 };
@@ -236,22 +261,24 @@ struct BatchNormal<Hertz> {
 /// restatement with rsqrt (scale = mu_r kn dn R_r / |w_rel|).
 template <class L>
 struct BatchRolling {
-  static Vec3T<Batch> torque(const L& law, const ContactGeometry<Batch>& g, const typename L::Params& p,
-                             const NormalForce<Batch>& fn) {
+  template <class B>
+  static Vec3T<B> torque(const L& law, const ContactGeometry<B>& g, const typename L::Params& p,
+                         const NormalForce<B>& fn) {
     NoHistory nh;
     return law.torque(g, p, fn, nh);
   }
 };
 template <>
 struct BatchRolling<Cdt> {
-  static Vec3T<Batch> torque(const Cdt& law, const ContactGeometry<Batch>& g, const Cdt::Params& p,
-                             const NormalForce<Batch>& fn) {
-    const Vec3T<Batch>& w = g.relative_angular_velocity;
-    const Batch w2 = w.squaredNorm();
-    const auto spinning = w2 > Batch(0.0);
-    const Batch inv = rsqrt(xsimd::select(spinning, w2, Batch(1.0)));
-    const Batch scale = xsimd::select(spinning, p.rolling * fn.elastic * g.rolling_radius * inv, Batch(0.0));
-    Vec3T<Batch> tau = scale * w;
+  template <class B>
+  static Vec3T<B> torque(const Cdt& law, const ContactGeometry<B>& g, const Cdt::Params& p,
+                         const NormalForce<B>& fn) {
+    const Vec3T<B>& w = g.relative_angular_velocity;
+    const B w2 = w.squaredNorm();
+    const auto spinning = w2 > B(0.0);
+    const B inv = rsqrt(select(spinning, w2, B(1.0)));
+    const B scale = select(spinning, p.rolling * fn.elastic * g.rolling_radius * inv, B(0.0));
+    Vec3T<B> tau = scale * w;
     if (!law.torsion_torque) tau -= tau.dot(g.normal) * g.normal;
     return -tau;
   }
@@ -339,72 +366,109 @@ inline Batch gather(const double* kin, const LaneOffsets& o, std::size_t f) {
 
 #if defined(__AVX512F__) && !defined(GRANULE_NO_HW_GATHER)
 /// The records of eight particles as batches: t[c][l] = field c (x y z r vx vy vz m) and
-/// w[c][l] = wx wy wz (c < 3) of particle idx[l]: one load per record half and two 8 x 8
-/// transposes in place of 11 gathers (gathers are slow on current Intel microcode).
+/// w[c][l] = wx wy wz (c < 3) of particle idx[l]: three 256-bit loads per record and three
+/// 4 x 8 transposes in place of 11 gathers (gathers are slow on current Intel microcode). A
+/// record is 96 bytes, so its thirds never cross a cache line where a 512-bit load of its first
+/// eight doubles crosses one for every other particle; and the upper rows enter the transposes
+/// as memory operands of vinsertf64x4, which need not run on the one 512-bit shuffle port.
 // always_inline: as a call, the 16 transposed registers go through memory (measured 3 % slower).
 [[gnu::always_inline]] inline void load_records(const double* kin, const Index* idx, __m512d* t, __m512d* w) {
   static_assert(width == 8 && kin_stride == 12);
-  __m512d a[8];
-  for (std::size_t l = 0; l < 8; ++l) a[l] = _mm512_loadu_pd(kin + kin_stride * idx[l]);
-  transpose8(a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], t);
-  for (std::size_t l = 0; l < 8; ++l) a[l] = _mm512_maskz_loadu_pd(0x07, kin + kin_stride * idx[l] + 8);
-  transpose8(a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], w);
+  const double* a[8];
+  for (std::size_t l = 0; l < 8; ++l) a[l] = kin + kin_stride * idx[l];
+  __m256d rows[8];
+  for (std::size_t l = 0; l < 8; ++l) rows[l] = _mm256_loadu_pd(a[l]);
+  transpose4x8(rows, t);
+  for (std::size_t l = 0; l < 8; ++l) rows[l] = _mm256_loadu_pd(a[l] + 4);
+  transpose4x8(rows, t + 4);
+  for (std::size_t l = 0; l < 8; ++l) rows[l] = _mm256_loadu_pd(a[l] + 8);
+  transpose4x8(rows, w);  // w[3] is the records' padding, unused
 }
 #endif
 
-/// Geometry of `width` sphere-sphere contacts (lanes' particles ii, jj), as pair_geometry does
-/// for one: n = (x_i - x_j)/|x_i - x_j|, overlap = r_i + r_j - |d|, R* and m* harmonic,
-/// arms r - overlap/2, v_t = v_r - v_n n - (a_i w_i + a_j w_j) x n.
-inline ContactGeometry<Batch> pair_geometry(const double* kin, const Index* ii, const Index* jj,
-                                            double dt) {
-  using xsimd::sqrt;
-  ContactGeometry<Batch> g;
-  Vec3T<Batch> d, vr, wi, wj;
-  Batch ri, rj, mi, mj;
+/// The two particles' state of the lanes of a sphere-sphere batch, as read from the records.
+template <class B>
+struct PairInputs {
+  Vec3T<B> d, vr, wi, wj;  ///< x_i - x_j, v_i - v_j, w_i, w_j
+  B ri, rj, mi, mj;
+};
+
+/// The inputs of `width` sphere-sphere contacts (lanes' particles ii, jj) from packed records.
+inline void load_pair_inputs(const double* kin, const Index* ii, const Index* jj, PairInputs<Batch>& in) {
 #if defined(__AVX512F__) && !defined(GRANULE_NO_HW_GATHER)
-  // One load per record half and 8 x 8 transposes instead of 22 gathers (gathers are slow on
-  // current Intel microcode; the values are the same).
+  // 256-bit loads and 4 x 8 transposes instead of 22 gathers (gathers are slow on current Intel
+  // microcode; the values are the same)
   __m512d ta[8], tb[8], wa[8], wb[8];
   load_records(kin, ii, ta, wa);
   load_records(kin, jj, tb, wb);
   for (Eigen::Index k = 0; k < 3; ++k) {
-    d[k] = Batch(ta[k]) - Batch(tb[k]);
-    vr[k] = Batch(ta[4 + k]) - Batch(tb[4 + k]);
-    wi[k] = Batch(wa[k]);
-    wj[k] = Batch(wb[k]);
+    in.d[k] = Batch(ta[k]) - Batch(tb[k]);
+    in.vr[k] = Batch(ta[4 + k]) - Batch(tb[4 + k]);
+    in.wi[k] = Batch(wa[k]);
+    in.wj[k] = Batch(wb[k]);
   }
-  ri = Batch(ta[3]), rj = Batch(tb[3]), mi = Batch(ta[7]), mj = Batch(tb[7]);
+  in.ri = Batch(ta[3]), in.rj = Batch(tb[3]), in.mi = Batch(ta[7]), in.mj = Batch(tb[7]);
 #else
   LaneOffsets oi, oj;
   lane_offsets(ii, oi);
   lane_offsets(jj, oj);
   for (std::size_t k = 0; k < 3; ++k) {
     const auto e = static_cast<Eigen::Index>(k);
-    d[e] = gather(kin, oi, k) - gather(kin, oj, k);
-    vr[e] = gather(kin, oi, 4 + k) - gather(kin, oj, 4 + k);
-    wi[e] = gather(kin, oi, 8 + k);
-    wj[e] = gather(kin, oj, 8 + k);
+    in.d[e] = gather(kin, oi, k) - gather(kin, oj, k);
+    in.vr[e] = gather(kin, oi, 4 + k) - gather(kin, oj, 4 + k);
+    in.wi[e] = gather(kin, oi, 8 + k);
+    in.wj[e] = gather(kin, oj, 8 + k);
   }
-  ri = gather(kin, oi, 3), rj = gather(kin, oj, 3);
-  mi = gather(kin, oi, 7), mj = gather(kin, oj, 7);
+  in.ri = gather(kin, oi, 3), in.rj = gather(kin, oj, 3);
+  in.mi = gather(kin, oi, 7), in.mj = gather(kin, oj, 7);
 #endif
+}
+
+/// The inputs of N * width contacts as a Pack<N>: batch q from lanes [width q, width (q + 1)).
+template <std::size_t N>
+inline void load_pair_inputs(const double* kin, const Index* ii, const Index* jj, PairInputs<Pack<N>>& in) {
+  for (std::size_t q = 0; q < N; ++q) {
+    PairInputs<Batch> one;
+    load_pair_inputs(kin, ii + width * q, jj + width * q, one);
+    for (Eigen::Index k = 0; k < 3; ++k) {
+      in.d[k].v[q] = one.d[k], in.vr[k].v[q] = one.vr[k];
+      in.wi[k].v[q] = one.wi[k], in.wj[k].v[q] = one.wj[k];
+    }
+    in.ri.v[q] = one.ri, in.rj.v[q] = one.rj, in.mi.v[q] = one.mi, in.mj.v[q] = one.mj;
+  }
+}
+
+/// Geometry of sphere-sphere contacts from their inputs, as pair_geometry does for one:
+/// n = (x_i - x_j)/|x_i - x_j|, overlap = r_i + r_j - |d|, R* and m* harmonic, arms
+/// r - overlap/2, v_t = v_r - v_n n - (a_i w_i + a_j w_j) x n.
+template <class B>
+inline ContactGeometry<B> pair_kinematics(const PairInputs<B>& in, double dt) {
+  ContactGeometry<B> g;
   // 1/|d| once (touching pairs: |d| > 0), then n = d / |d| and |d| = d.d / |d|
-  const Batch d2 = d.squaredNorm();
-  const Batch inv_dist = rsqrt(d2);
-  const Batch dist = d2 * inv_dist;
-  g.normal = d * inv_dist;
-  g.overlap = ri + rj - dist;
-  g.r_eff = ri * rj * rcp(ri + rj);
-  g.m_eff = mi * mj * rcp(mi + mj);
-  g.arm_i = ri - 0.5 * g.overlap;
-  g.arm_j = rj - 0.5 * g.overlap;
+  const B d2 = in.d.squaredNorm();
+  const B inv_dist = rsqrt(d2);
+  const B dist = d2 * inv_dist;
+  g.normal = in.d * inv_dist;
+  g.overlap = in.ri + in.rj - dist;
+  g.r_eff = in.ri * in.rj * rcp(in.ri + in.rj);
+  g.m_eff = in.mi * in.mj * rcp(in.mi + in.mj);
+  g.arm_i = in.ri - 0.5 * g.overlap;
+  g.arm_j = in.rj - 0.5 * g.overlap;
   g.rolling_radius = g.r_eff;
-  g.normal_velocity = vr.dot(g.normal);
+  g.normal_velocity = in.vr.dot(g.normal);
   g.tangential_velocity =
-      vr - g.normal_velocity * g.normal - (g.arm_i * wi + g.arm_j * wj).cross(g.normal);
-  g.relative_angular_velocity = wi - wj;
+      in.vr - g.normal_velocity * g.normal - (g.arm_i * in.wi + g.arm_j * in.wj).cross(g.normal);
+  g.relative_angular_velocity = in.wi - in.wj;
   g.dt = dt;
   return g;
+}
+
+/// Geometry of `width` sphere-sphere contacts (lanes' particles ii, jj) from packed records.
+inline ContactGeometry<Batch> pair_geometry(const double* kin, const Index* ii, const Index* jj,
+                                            double dt) {
+  PairInputs<Batch> in;
+  load_pair_inputs(kin, ii, jj, in);
+  return pair_kinematics(in, dt);
 }
 
 /// Geometry of `width` sphere-wall contacts (particles ii, packed records), as wall_geometry
@@ -459,6 +523,30 @@ inline ContactGeometry<Batch> wall_geometry(const double* kin, const Index* ii,
   return wall_geometry(kin, ii, n, Batch::load_aligned(overlap), v, dt);
 }
 
+/// The laws and their composition on a batch (or Pack) of contacts of geometry g, with the
+/// tangential history th (advanced in place): force on i, torques on i and j.
+template <class Model, class B, class TH>
+inline ContactResult<B> evaluate_laws(const Model& model, const typename Model::Params& p,
+                                      const ContactGeometry<B>& g, TH& th) {
+  using Parts = detail::contact_parts<Model>;
+  const NormalForce<B> fn = BatchNormal<typename Parts::normal>::force(model.normal, g, p.n);
+  const TangentialForce<B> ft =
+      BatchTangential<typename Parts::tangential>::force(model.tangential, g, p.t, fn, th);
+  const Vec3T<B> tr = BatchRolling<typename Parts::rolling>::torque(model.rolling, g, p.r, fn);
+  const Vec3T<B> n_x_ft = g.normal.cross(ft.force);
+  return {fn.total * g.normal + ft.force, -g.arm_i * n_x_ft + tr, -g.arm_j * n_x_ft - tr};
+}
+
+/// Stores batch q of r into out.
+template <class B>
+inline void store_result(const ContactResult<B>& r, std::size_t q, BatchResult& out) {
+  for (Eigen::Index k = 0; k < 3; ++k) {
+    part(r.force[k], q).store_aligned(out.force[k]);
+    part(r.torque_i[k], q).store_aligned(out.torque_i[k]);
+    part(r.torque_j[k], q).store_aligned(out.torque_j[k]);
+  }
+}
+
 /// Evaluates the laws on a batch of `count` <= width contacts of geometry g (lanes >= count are
 /// padding: neither stored nor meaningful), with uniform params and history h[l]. With Commit
 /// the history is advanced, else it is only read (the set-up pass).
@@ -467,26 +555,15 @@ template <bool Commit, class Model>
 void evaluate_geometry(const Model& model, const typename Model::Params& p,
                        const ContactGeometry<Batch>& g, typename Model::History* const* h,
                        std::size_t count, BatchResult& out) {
-  using Parts = detail::contact_parts<Model>;
-  using Tang = BatchTangential<typename Parts::tangential>;
+  using Tang = BatchTangential<typename detail::contact_parts<Model>::tangential>;
   using TangHistory = std::remove_reference_t<decltype(std::declval<typename Model::History&>().t)>;
   TangHistory* tp[width];
   for (std::size_t l = 0; l < width; ++l) tp[l] = &h[l < count ? l : 0]->t;
   typename Tang::History th;
   Tang::load(th, tp, count);
-  const NormalForce<Batch> fn = BatchNormal<typename Parts::normal>::force(model.normal, g, p.n);
-  const TangentialForce<Batch> ft = Tang::force(model.tangential, g, p.t, fn, th);
-  const Vec3T<Batch> tr = BatchRolling<typename Parts::rolling>::torque(model.rolling, g, p.r, fn);
-  const Vec3T<Batch> n_x_ft = g.normal.cross(ft.force);
-  const Vec3T<Batch> force = fn.total * g.normal + ft.force;
-  const Vec3T<Batch> ti = -g.arm_i * n_x_ft + tr;
-  const Vec3T<Batch> tj = -g.arm_j * n_x_ft - tr;
+  const ContactResult<Batch> r = evaluate_laws(model, p, g, th);
   if constexpr (Commit) Tang::store(th, tp, count);
-  for (int k = 0; k < 3; ++k) {
-    force[k].store_aligned(out.force[k]);
-    ti[k].store_aligned(out.torque_i[k]);
-    tj[k].store_aligned(out.torque_j[k]);
-  }
+  store_result(r, 0, out);
 }
 
 /// Evaluates `count` <= width sphere-sphere contacts (particles ii[l], jj[l], history h[l]) with
@@ -503,6 +580,50 @@ void evaluate_pairs(const Model& model, const typename Model::Params& p, const d
     ja[l] = jj[s];
   }
   evaluate_geometry<Commit>(model, p, pair_geometry(kin, ia, ja, dt), h, count, out);
+}
+
+/// Laws whose batched form (BatchNormal / BatchTangential / BatchRolling) is written for any
+/// batch type B, so that a Pack<N> of batches runs through it (see pack.hpp). A user's law is
+/// not, unless it opts in here: its template body is only known to compile with T = Batch.
+template <class L>
+inline constexpr bool packable = false;
+template <>
+inline constexpr bool packable<Hertz> = true;
+template <>
+inline constexpr bool packable<Mindlin> = true;
+template <>
+inline constexpr bool packable<Cdt> = true;
+template <>
+inline constexpr bool packable<NoFriction> = true;
+template <>
+inline constexpr bool packable<NoRolling> = true;
+
+/// A contact model whose laws are all packable: the kernel can evaluate N batches as one.
+template <class M>
+concept PackedContactModel = SimdContactModel<M> && packable<typename detail::contact_parts<M>::normal> &&
+                             packable<typename detail::contact_parts<M>::tangential> &&
+                             packable<typename detail::contact_parts<M>::rolling>;
+
+/// Evaluates N full batches of sphere-sphere contacts as one Pack<N> (lanes l of batch q are
+/// contacts width q + l: particles ii, jj, history h; uniform params); out[q] gets batch q's
+/// results. Every lane's arithmetic is that of evaluate_pairs, so the results are the same
+/// bits; only the order of the instructions differs (the N batches' chains interleaved).
+template <bool Commit, std::size_t N, class Model>
+  requires PackedContactModel<Model>
+[[gnu::flatten]] void evaluate_pairs_packed(const Model& model, const typename Model::Params& p, const double* kin,
+                           const Index* ii, const Index* jj, typename Model::History* const* h,
+                           double dt, BatchResult (&out)[N]) {
+  using Tang = BatchTangential<typename detail::contact_parts<Model>::tangential>;
+  using TangHistory = std::remove_reference_t<decltype(std::declval<typename Model::History&>().t)>;
+  TangHistory* tp[N * width];
+  for (std::size_t l = 0; l < N * width; ++l) tp[l] = &h[l]->t;
+  PairInputs<Pack<N>> in;
+  load_pair_inputs(kin, ii, jj, in);
+  typename Tang::template HistoryOf<Pack<N>> th;
+  Tang::load(th, tp);
+  const ContactResult<Pack<N>> r = evaluate_laws(model, p, pair_kinematics(in, dt), th);
+  if constexpr (Commit) Tang::store(th, tp);
+  for (std::size_t q = 0; q < N; ++q) store_result(r, q, out[q]);
 }
 
 /// Adds lanes [0, count) of a batch's results to the accumulation records (acc_stride doubles
