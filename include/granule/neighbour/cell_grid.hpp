@@ -22,6 +22,10 @@
 #include <span>
 #include <vector>
 
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+#include <immintrin.h>
+#endif
+
 namespace granule {
 
 class CellGrid {
@@ -93,6 +97,16 @@ class CellGrid {
     grow(fill_, static_cast<std::size_t>(ncell));
     fill_.assign(cell_start_.begin(), cell_start_.end() - 1);
     for (std::size_t i = 0; i < n; ++i) sorted_[fill_[cell_of_[i]]++] = static_cast<Index>(i);
+    // the candidates' coordinates and radii in cell order: a row of cells is one contiguous run
+    // that the search reads with vector loads
+    for (auto* v : {&sx_, &sy_, &sz_, &sr_}) {
+      grow(*v, n);
+      v->resize(n);
+    }
+    for (std::size_t q = 0; q < n; ++q) {
+      const Index j = sorted_[q];
+      sx_[q] = x[0][j], sy_[q] = x[1][j], sz_[q] = x[2][j], sr_[q] = r[j];
+    }
 
     // Each pair is found once, from the side of the larger particle (equal radii: the lower
     // index): i looks at every j with r_j <= r_i, all within r_i + r_j + skin <= 2 r_i + skin,
@@ -137,19 +151,11 @@ class CellGrid {
       const std::int64_t z0 = std::max<std::int64_t>(0, cz - m), z1 = std::min(dims[2] - 1, cz + m);
       const std::int64_t y0 = std::max<std::int64_t>(0, cy - m), y1 = std::min(dims[1] - 1, cy + m);
       const std::int64_t x0 = std::max<std::int64_t>(0, cx - m), x1 = std::min(dims[0] - 1, cx + m);
-      const double ri = r[i];
       for (std::int64_t zz = z0; zz <= z1; ++zz)
         for (std::int64_t yy = y0; yy <= y1; ++yy) {
           const std::int64_t row = (zz * dims[1] + yy) * dims[0];
-          for (std::uint32_t s = cell_start_[row + x0]; s < cell_start_[row + x1 + 1]; ++s) {
-            const Index j = sorted_[s];
-            const double rj = r[j];
-            if (!(rj < ri || (rj == ri && j > i))) continue;
-            const double ddx = x[0][i] - x[0][j], ddy = x[1][i] - x[1][j], ddz = x[2][i] - x[2][j];
-            const double cut = ri + rj + skin;
-            if (ddx * ddx + ddy * ddy + ddz * ddz < cut * cut)
-              detail::push_pair(ps, static_cast<Index>(i), j, out);
-          }
+          scan<true>(ps, static_cast<Index>(i), x[0][i], x[1][i], x[2][i], r[i], skin, cell_start_[row + x0],
+                     cell_start_[row + x1 + 1], out);
         }
     }
   }
@@ -162,27 +168,60 @@ class CellGrid {
     for (std::size_t i = begin; i < end; ++i) {
       const std::int64_t c = cell_of_[i];
       const std::int64_t cx = c % dims[0], cy = (c / dims[0]) % dims[1], cz = c / (dims[0] * dims[1]);
+      // the three cells dx = -1, 0, 1 of a row are one run of the sorted order (the same
+      // candidates in the same order as cell by cell)
+      const std::int64_t x0 = std::max<std::int64_t>(0, cx - 1), x1 = std::min(dims[0] - 1, cx + 1);
       for (std::int64_t dz = -1; dz <= 1; ++dz) {
         const std::int64_t zz = cz + dz;
         if (zz < 0 || zz >= dims[2]) continue;
         for (std::int64_t dy = -1; dy <= 1; ++dy) {
           const std::int64_t yy = cy + dy;
           if (yy < 0 || yy >= dims[1]) continue;
-          for (std::int64_t dx = -1; dx <= 1; ++dx) {
-            const std::int64_t xx = cx + dx;
-            if (xx < 0 || xx >= dims[0]) continue;
-            const std::int64_t cc = (zz * dims[1] + yy) * dims[0] + xx;
-            for (std::uint32_t s = cell_start_[cc]; s < cell_start_[cc + 1]; ++s) {
-              const Index j = sorted_[s];
-              if (j <= i) continue;
-              const double ddx = x[0][i] - x[0][j], ddy = x[1][i] - x[1][j], ddz = x[2][i] - x[2][j];
-              const double cut = r[i] + r[j] + skin;
-              if (ddx * ddx + ddy * ddy + ddz * ddz < cut * cut)
-                detail::push_pair(ps, static_cast<Index>(i), j, out);
-            }
-          }
+          const std::int64_t row = (zz * dims[1] + yy) * dims[0];
+          scan<false>(ps, static_cast<Index>(i), x[0][i], x[1][i], x[2][i], r[i], skin, cell_start_[row + x0],
+                      cell_start_[row + x1 + 1], out);
         }
       }
+    }
+  }
+
+  /// Candidates sorted_[s0, s1) of particle i: appends (i, j) for each j within r_i + r_j + skin
+  /// that i is the one to find (SizeAware: r_j < r_i, or r_j = r_i and j > i; else j > i), in
+  /// sorted order. With AVX-512, eight candidates at a time from the cell-ordered coordinates
+  /// (the same comparison; a candidate within an ulp of the cutoff may be decided the other way
+  /// than by a contracted scalar expression, which cannot matter: it lies a skin beyond contact).
+  template <bool SizeAware>
+  void scan(const ParticleStore& ps, Index i, double xi, double yi, double zi, double ri, double skin,
+            std::uint32_t s0, std::uint32_t s1, std::vector<PairIndex>& out) const {
+    std::uint32_t s = s0;
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+    static_assert(sizeof(Index) == 4);
+    const __m512d vx = _mm512_set1_pd(xi), vy = _mm512_set1_pd(yi), vz = _mm512_set1_pd(zi);
+    const __m512d vr = _mm512_set1_pd(ri), vskin = _mm512_set1_pd(skin);
+    const __m256i vi = _mm256_set1_epi32(static_cast<int>(i));
+    for (; s + 8 <= s1; s += 8) {
+      const __m256i js = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(sorted_.data() + s));
+      const __m512d rj = _mm512_loadu_pd(sr_.data() + s);
+      __mmask8 mine = _mm256_cmpgt_epu32_mask(js, vi);
+      if constexpr (SizeAware)
+        mine = _mm512_cmp_pd_mask(rj, vr, _CMP_LT_OQ) | (_mm512_cmp_pd_mask(rj, vr, _CMP_EQ_OQ) & mine);
+      const __m512d dx = _mm512_sub_pd(vx, _mm512_loadu_pd(sx_.data() + s));
+      const __m512d dy = _mm512_sub_pd(vy, _mm512_loadu_pd(sy_.data() + s));
+      const __m512d dz = _mm512_sub_pd(vz, _mm512_loadu_pd(sz_.data() + s));
+      const __m512d d2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)),
+                                       _mm512_mul_pd(dz, dz));
+      const __m512d cut = _mm512_add_pd(_mm512_add_pd(vr, rj), vskin);
+      unsigned hit = mine & _mm512_cmp_pd_mask(d2, _mm512_mul_pd(cut, cut), _CMP_LT_OQ);
+      for (; hit != 0; hit &= hit - 1) detail::push_pair(ps, i, sorted_[s + static_cast<unsigned>(__builtin_ctz(hit))], out);
+    }
+#endif
+    for (; s < s1; ++s) {
+      const Index j = sorted_[s];
+      const double rj = sr_[s];
+      if (SizeAware ? !(rj < ri || (rj == ri && j > i)) : j <= i) continue;
+      const double ddx = xi - sx_[s], ddy = yi - sy_[s], ddz = zi - sz_[s];
+      const double cut = ri + rj + skin;
+      if (ddx * ddx + ddy * ddy + ddz * ddz < cut * cut) detail::push_pair(ps, i, j, out);
     }
   }
 
@@ -217,6 +256,7 @@ class CellGrid {
 
   std::vector<std::uint32_t> cell_of_, cell_start_, fill_;
   std::vector<Index> sorted_;
+  std::vector<double> sx_, sy_, sz_, sr_;  // coordinates and radii in sorted_ order
   std::vector<std::vector<PairIndex>> parts_;  // per-thread parts of the list
   std::vector<PairIndex> pairs_;
 };
