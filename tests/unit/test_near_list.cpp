@@ -123,3 +123,70 @@ TEST_CASE("near list: the planes' candidate list keeps every wall contact, plane
     CHECK(wall_touches > 200 * 30);  // the walls are touched on every step
   }
 }
+
+namespace {
+/// Particles on a lattice in a funnel-like vessel of revolved walls only: an outer cylinder, a
+/// disk floor, a cone frustum above (narrow end down, so particles flying up hit its inside)
+/// and a thin post on the axis.
+FastSim make_revolved(int threads, double near_fraction) {
+  Config cfg = fast_config(threads, KernelPolicy::simd, 2);
+  cfg.near_fraction = near_fraction;
+  cfg.gravity = {0, 0, -1000};  // presses the particles onto the floor within the 200 steps
+  FastSim sim(cfg, settle_box_model(), {}, VerletList<CellGrid>(0.4e-3));
+  const MaterialId m = sim.add_material({.young = 1e7, .poisson = 0.267, .density = 7980});
+  sim.set_pair(m, m, {.restitution = 0.3, .sliding = 0.5, .rolling = 0.5});
+  constexpr double R = 7e-3, L = 10e-3, h = 1.05e-3, post = 1e-3;
+  sim.add_wall(Cylinder{{0, 0, 0}, {0, 0, 1}, R, L}, m);
+  sim.add_wall(Disk{{0, 0, 0}, {0, 0, 1}, R}, m);
+  sim.add_wall(ConeFrustum{{0, 0, L}, {0, 0, 1}, 0.5 * R, 2 * R, pi / 4}, m);
+  sim.add_wall(Cylinder{{0, 0, 0}, {0, 0, 1}, post, L}, m);
+  std::mt19937_64 rng(23);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::normal_distribution<double> vel(0.0, 0.05);
+  for (double x = -R; x < R; x += h)
+    for (double y = -R; y < R; y += h)
+      for (double z = 0.5 * h; z < L; z += h) {
+        const double rho = std::hypot(x, y), q = u(rng);
+        const double r = q < psd_share[0] ? psd_radius[0] : q < psd_share[0] + psd_share[1] ? psd_radius[1] : psd_radius[2];
+        if (rho + r >= R || rho - r <= post || z - r <= 0.0 || z + r >= L) continue;  // no initial overlap
+        // the lowest layer 1 um above the floor; all moving down and outwards (towards the floor
+        // and the vessel wall), with some scatter
+        sim.add_particle({.position = {x, y, z < h ? r + 1e-6 : z},
+                          .velocity = {0.1 * x / rho + vel(rng), 0.1 * y / rho + vel(rng), -0.2 + vel(rng)},
+                          .angular_velocity = {0, 0, 0},
+                          .radius = r,
+                          .material = m});
+      }
+  return sim;
+}
+}  // namespace
+
+TEST_CASE("near list: the revolved walls' candidate lists keep every wall contact, walls moved and switched") {
+  // With near lists the disks, cylinders and cone frusta test only the particles listed at the
+  // near-list build (within r + margin/2 of the surface); a wall whose segment changed, or a
+  // change in the set of enabled walls, lists them anew. Same wall contacts every step and the
+  // same bytes as the full pre-test every step (no near lists), 1 and 2 threads.
+  for (int threads : {1, 2}) {
+    CAPTURE(threads);
+    FastSim plain = make_revolved(threads, 0.0), near = make_revolved(threads, 0.25);
+    REQUIRE(near.size() > 1000);
+    std::size_t wall_touches = 0;
+    for (int s = 0; s < 200; ++s) {
+      for (FastSim* sim : {&plain, &near}) {
+        if (s == 60) sim->walls().get<Cylinder>(WallId{0}).radius -= 10e-6;  // the vessel narrows
+        if (s == 90) sim->walls().get<Cylinder>(WallId{3}).base += Vec3(20e-6, 0, 0);  // the post moves
+        if (s == 120) sim->set_wall_enabled(WallId{1}, false);  // the floor opens (walls 2, 3 shift up)
+        if (s == 130) sim->set_wall_enabled(WallId{1}, true);
+      }
+      plain.step();
+      near.step();
+      REQUIRE(plain.wall_contact_count() == near.wall_contact_count());
+      wall_touches += near.wall_contact_count();
+    }
+    CHECK(same_bytes(plain, near));
+    CHECK(wall_touches > 200 * 100);  // ~130 wall contacts per step (5 while the floor is open)
+    CHECK(near.near_list_builds() < 40);  // the lists were reused between builds
+    MESSAGE("threads " << threads << ": wall contacts per step " << wall_touches / 200 << ", near-list builds "
+                       << near.near_list_builds());
+  }
+}

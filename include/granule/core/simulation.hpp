@@ -646,6 +646,12 @@ class Simulation {
     PlaneTest planes[8];                    // the planes plane_near was listed for
     int planes_cached = -1;                 // their count (-1: no list)
     std::size_t plane_lo = 0, plane_hi = 0; // and the range
+    std::vector<Index> rev_near;            // the same for the first 8 revolved walls (disks,
+    std::size_t rev_start[9] = {};          // cylinders, cone frusta): wall q's particles at
+    detail::MeridianSegment rev_seg[8];     // [rev_start[q], rev_start[q + 1]), listed for these
+    int rev_cached = 0;                     // segments (the first rev_cached walls)
+    bool rev_valid = false;                 // the lists hold for the walls compared so far
+    std::size_t rev_lo = 0, rev_hi = 0;
     std::size_t wall_contacts = 0;
     std::size_t count = 0;                  // contacts found
     std::vector<std::uint32_t> touched;     // per block of 512 particles: the sub-blocks of 16
@@ -1027,11 +1033,38 @@ class Simulation {
     // would cost about as much as the test itself; measured 2.7 % of a step slower)
     return true;
   }
+  /// The particles of [lo, hi) within r + margin/2 of the q-th revolved wall (segment sg), in
+  /// increasing index: the list of the previous pass if it holds (no near-list build since, the
+  /// same range, the same segments of walls 0..q), else listed now (walls q.. of the pass are
+  /// then listed again). Until the next near-list build no particle moves more than margin/2,
+  /// so no other can touch the wall.
+  const Index* revolved_list(ThreadScratch& sc, int q, const detail::MeridianSegment& sg, std::size_t lo,
+                             std::size_t hi) {
+    const auto same = [](const detail::MeridianSegment& a, const detail::MeridianSegment& b) {
+      return a.origin == b.origin && a.axis == b.axis && a.rho0 == b.rho0 && a.h0 == b.h0 && a.rho1 == b.rho1 &&
+             a.h1 == b.h1;
+    };
+    const auto uq = static_cast<std::size_t>(q);
+    if (sc.rev_valid && q < sc.rev_cached && same(sc.rev_seg[uq], sg)) return sc.rev_near.data();
+    sc.rev_valid = false;  // this wall and the ones after it are listed again
+    revolved_pretest(sg, lo, hi, 0.5005 * near_margin_);  // + 0.1 % for the rounding of both tests
+    std::size_t count = 0;
+    for (std::size_t i = lo; i < hi; ++i) count += near_revolved_[i];
+    const std::size_t at = sc.rev_start[uq];
+    sc.rev_near.resize(at + count);  // one buffer for all walls (grows like one list)
+    std::size_t k = at;
+    for (std::size_t i = lo; i < hi; ++i)
+      if (near_revolved_[i] != 0) sc.rev_near[k++] = static_cast<Index>(i);
+    sc.rev_start[uq + 1] = k;
+    sc.rev_seg[uq] = sg;
+    sc.rev_cached = q + 1;
+    return sc.rev_near.data();
+  }
   /// near_revolved_[i] = 1 for particles [lo, hi) that may touch the surface swept by the
   /// meridian segment sg: the point-segment distance of detail::revolved_segment_contact,
   /// vectorised (a multiplication by 1/|segment|^2 instead of the division), compared with
   /// r_i plus a margin far above the round-off of the two ways of computing it.
-  void revolved_pretest(const detail::MeridianSegment& sg, std::size_t lo, std::size_t hi) {
+  void revolved_pretest(const detail::MeridianSegment& sg, std::size_t lo, std::size_t hi, double extra = 0.0) {
     using B = simd::Batch;
     constexpr std::size_t W = simd::width;
     const double *x = ps_.position.col(0), *y = ps_.position.col(1), *z = ps_.position.col(2);
@@ -1050,7 +1083,7 @@ class Simulation {
       const T rho = sqrt(rx * rx + ry * ry + rz * rz);
       const T t = min(max(((rho - sg.rho0) * sr + (hp - sg.h0) * sh) * inv_len2, T(0.0)), T(1.0));
       const T er = rho - (sg.rho0 + t * sr), eh = hp - (sg.h0 + t * sh);
-      const T reach = ri + 1e-9 * (abs(dx) + abs(dy) + abs(dz) + ri + scale);
+      const T reach = ri + extra + 1e-9 * (abs(dx) + abs(dy) + abs(dz) + ri + scale);
       return (er * er + eh * eh < reach * reach) && (hp + reach >= hmin) && (hp - reach <= hmax);
     };
     std::size_t i = lo;
@@ -1083,6 +1116,14 @@ class Simulation {
     });
     const bool listed = plane_pretest_step<Commit>(sc, planes, nplanes, range.begin, range.end);
     int plane_no = 0;
+    // revolved walls: lists as for planes, made at near-list builds and whenever a wall's
+    // segment or the set of revolved walls changed (compared wall by wall, in slot order)
+    const bool rev_listed = Commit && near_margin_ > 0.0;
+    int rev_no = 0;
+    if (rev_listed) {
+      sc.rev_valid = !near_stale_ && sc.rev_lo == range.begin && sc.rev_hi == range.end;
+      sc.rev_lo = range.begin, sc.rev_hi = range.end;
+    }
     walls_.for_each_enabled([&](const auto& wall, std::uint32_t slot, std::uint32_t wmat) {
       wall_hist_.begin_slot(t, slot, static_cast<Index>(range.begin));
       std::size_t hits = 0;
@@ -1145,8 +1186,14 @@ class Simulation {
         }
       } else if constexpr (requires { wall.meridian_segment(); }) {
         tested = true;  // disks, cylinders, cone frusta
-        revolved_pretest(wall.meridian_segment(), range.begin, range.end);
-        visit_flagged(near_revolved_.data(), 1, visit);
+        const int q = rev_no++;
+        if (q < 8 && rev_listed) {  // the wall's listed particles (increasing index, as flagged)
+          const Index* near = revolved_list(sc, q, wall.meridian_segment(), range.begin, range.end);
+          for (std::size_t k = sc.rev_start[q]; k < sc.rev_start[q + 1]; ++k) visit(near[k]);
+        } else {
+          revolved_pretest(wall.meridian_segment(), range.begin, range.end);
+          visit_flagged(near_revolved_.data(), 1, visit);
+        }
       }
       if (!tested) {  // walls without a pre-test (and planes beyond the eighth)
         for (std::size_t i = range.begin; i < range.end; ++i) visit(i);
