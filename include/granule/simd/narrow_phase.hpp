@@ -13,6 +13,7 @@
 #include <granule/core/types.hpp>
 #include <granule/simd/pair_kernel.hpp>
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 
@@ -36,6 +37,12 @@ std::size_t close_pairs(const PairIndex* pairs, const std::uint32_t* numbers, st
   const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
   const __m512d vmargin = _mm512_set1_pd(margin);
   for (; k + 8 <= end; k += 8) {
+    // the records of the candidates two iterations ahead: a j particle lies anywhere in memory
+    for (std::size_t q = k + 16; q < std::min(end, k + 24); ++q) {
+      const double* rj = kin + kin_stride * pairs[q].j;
+      __builtin_prefetch(rj);
+      __builtin_prefetch(rj + 8);
+    }
     const double* ra[8];
     const double* rb[8];
     for (std::size_t l = 0; l < 8; ++l) {
