@@ -2,6 +2,8 @@
 // Pair-force kernels on the settled 10k bed (Hertz + Mindlin + CDT, settle-box parameters):
 //   BM_PairForces/scalar  one contact at a time: pair_geometry + Contact::evaluate (the reference)
 //   BM_PairForces/simd    simd::width contacts at a time: simd::evaluate_pairs
+//   BM_PairForces/packed  2 x simd::width at a time as one simd::Pack<2>: simd::evaluate_pairs_packed
+//                         (what Simulation runs for packable laws)
 //   BM_NarrowPhase/...    which candidates touch: simd::touching_pairs vs a plain scalar loop
 // items/s = contacts/s (pair forces) or candidate pairs/s (narrow phase). Both accumulate into
 // the packed per-particle buffer, as the Simulation does.
@@ -101,6 +103,31 @@ static void BM_PairForces_simd(benchmark::State& state) {
   state.SetLabel("width " + std::to_string(W));
 }
 BENCHMARK(BM_PairForces_simd);
+
+static void BM_PairForces_packed(benchmark::State& state) {
+  PairSetup& s = setup();
+  constexpr std::size_t W = simd::width, L = 2 * W;
+  const std::size_t full = s.contacts.size() / L * L;
+  Index ii[L], jj[L];
+  Model::History* hp[L];
+  simd::BatchResult out[2];
+  for (auto _ : state) {
+    for (std::size_t b = 0; b < full; b += L) {
+      for (std::size_t l = 0; l < L; ++l) {
+        const std::uint32_t k = s.contacts[b + l];
+        ii[l] = s.pairs[k].i, jj[l] = s.pairs[k].j, hp[l] = &s.hist[k];
+      }
+      simd::evaluate_pairs_packed<true, 2>(s.model, s.params, s.kin.data(), ii, jj, hp, 5e-6, out);
+      simd::accumulate_batch(s.acc.data(), ii, jj, out[0], W);
+      simd::accumulate_batch(s.acc.data(), ii + W, jj + W, out[1], W);
+    }
+    benchmark::DoNotOptimize(s.acc.data());
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(full));
+  state.SetLabel("2 x width " + std::to_string(W));
+}
+BENCHMARK(BM_PairForces_packed);
 
 static void BM_NarrowPhase_scalar(benchmark::State& state) {
   PairSetup& s = setup();
