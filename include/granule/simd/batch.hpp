@@ -20,13 +20,12 @@ inline constexpr std::size_t width = Batch::size;
 
 }  // namespace granule::simd
 
-namespace Eigen {
-
-/// Eigen sees an xsimd batch of doubles as a real scalar type (Eigen's custom-scalar protocol,
-/// doc/CustomizingEigen_CustomScalar.dox).
-template <class A>
-struct NumTraits<xsimd::batch<double, A>> : GenericNumTraits<double> {
-  using Real = xsimd::batch<double, A>;
+namespace granule::simd::detail {
+/// Eigen's custom-scalar traits (doc/CustomizingEigen_CustomScalar.dox) of a type that holds
+/// doubles lane by lane (an xsimd batch; a simd::Pack of batches).
+template <class R>
+struct LaneNumTraits : Eigen::GenericNumTraits<double> {
+  using Real = R;
   using NonInteger = Real;
   using Nested = Real;
   using Literal = double;
@@ -39,12 +38,19 @@ struct NumTraits<xsimd::batch<double, A>> : GenericNumTraits<double> {
     AddCost = 1,
     MulCost = 1
   };
-  static Real epsilon() { return Real(GenericNumTraits<double>::epsilon()); }
+  static Real epsilon() { return Real(Eigen::GenericNumTraits<double>::epsilon()); }
   static Real dummy_precision() { return Real(1e-12); }
-  static Real highest() { return Real(GenericNumTraits<double>::highest()); }
-  static Real lowest() { return Real(GenericNumTraits<double>::lowest()); }
-  static int digits10() { return GenericNumTraits<double>::digits10(); }
+  static Real highest() { return Real(Eigen::GenericNumTraits<double>::highest()); }
+  static Real lowest() { return Real(Eigen::GenericNumTraits<double>::lowest()); }
+  static int digits10() { return Eigen::GenericNumTraits<double>::digits10(); }
 };
+}  // namespace granule::simd::detail
+
+namespace Eigen {
+
+/// Eigen sees an xsimd batch of doubles as a real scalar type.
+template <class A>
+struct NumTraits<xsimd::batch<double, A>> : granule::simd::detail::LaneNumTraits<xsimd::batch<double, A>> {};
 
 /// double x Matrix<batch> and Matrix<batch> x double (e.g. a velocity times dt).
 template <class A, class Op>

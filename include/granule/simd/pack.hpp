@@ -129,26 +129,7 @@ inline constexpr std::size_t parts<Pack<N>> = N;
 namespace Eigen {
 
 template <std::size_t N>
-struct NumTraits<granule::simd::Pack<N>> : GenericNumTraits<double> {
-  using Real = granule::simd::Pack<N>;
-  using NonInteger = Real;
-  using Nested = Real;
-  using Literal = double;
-  enum {
-    IsComplex = 0,
-    IsInteger = 0,
-    IsSigned = 1,
-    RequireInitialization = 1,
-    ReadCost = 1,
-    AddCost = 1,
-    MulCost = 1
-  };
-  static Real epsilon() { return Real(GenericNumTraits<double>::epsilon()); }
-  static Real dummy_precision() { return Real(1e-12); }
-  static Real highest() { return Real(GenericNumTraits<double>::highest()); }
-  static Real lowest() { return Real(GenericNumTraits<double>::lowest()); }
-  static int digits10() { return GenericNumTraits<double>::digits10(); }
-};
+struct NumTraits<granule::simd::Pack<N>> : granule::simd::detail::LaneNumTraits<granule::simd::Pack<N>> {};
 template <std::size_t N, class Op>
 struct ScalarBinaryOpTraits<granule::simd::Pack<N>, double, Op> {
   using ReturnType = granule::simd::Pack<N>;
