@@ -6,6 +6,10 @@
 // simulation added), peak_mib (process VmHWM so far). One iteration = `run(10)`, ten steps (how
 // a program runs many steps; run(n) defers each inner step's second half kick into the next
 // step's pass, which a loop of step() calls cannot).
+// BM_StepPhases: the same steps with Config::phase_timing, each phase's wall time per
+// particle-step as a counter (thread 0's view; phase_wait = its wait for the team before the
+// sums, region_rest = the force region's fork and join and the wall set-up outside the phases):
+// which part of the step grows with N, and which does not scale with threads.
 #include "bench_support.hpp"
 
 #include <benchmark/benchmark.h>
@@ -42,6 +46,46 @@ static void BM_Step(benchmark::State& state) {
                  std::to_string(parallel::resolve_threads(threads)));
 }
 BENCHMARK(BM_Step)
+    ->ArgsProduct({{10000, 50000, 200000}, {1, 0}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+static void BM_StepPhases(benchmark::State& state) {
+  const auto n = static_cast<std::size_t>(state.range(0));
+  const int threads = static_cast<int>(state.range(1));
+  bool synthetic = false;
+  const Dump d = bed(n, synthetic);
+  Config c = config(threads);
+  c.phase_timing = true;
+  Sim sim(c, settle_box_model(), {}, search());
+  fill(sim, d);
+  sim.run(5);
+  sim.reset_phase_times();
+  const std::size_t builds0 = sim.search().builds();
+  constexpr std::uint64_t steps_per_iteration = 10;
+  for (auto _ : state) sim.run(steps_per_iteration);
+  state.counters["builds_per_1000_steps"] =
+      1000.0 * static_cast<double>(sim.search().builds() - builds0) /
+      static_cast<double>(state.iterations() * steps_per_iteration);
+  state.counters["near_builds"] = static_cast<double>(sim.near_list_builds());
+  const double per = 1e6 / (static_cast<double>(state.iterations() * steps_per_iteration) *
+                            static_cast<double>(sim.size()));
+  const PhaseTimes p = sim.phase_times(0);
+  state.counters["us_integrate"] = p.integrate * per;
+  state.counters["us_search"] = p.search * per;
+  state.counters["us_near_lists"] = p.near_lists * per;
+  state.counters["us_narrow"] = p.narrow * per;
+  state.counters["us_pairs"] = p.pairs * per;
+  state.counters["us_pair_wait"] = p.pair_wait * per;
+  state.counters["us_sums"] = p.sums * per;
+  state.counters["us_walls"] = p.walls * per;
+  state.counters["us_region_rest"] =
+      (p.force_region - p.near_lists - p.narrow - p.pairs - p.pair_wait - p.sums - p.walls) * per;
+  state.counters["us_timed"] = (p.integrate + p.search + p.force_region) * per;  // the phases above
+  state.SetLabel(std::string(synthetic ? "synthetic" : "settle-box") + " threads=" +
+                 std::to_string(parallel::resolve_threads(threads)));
+}
+BENCHMARK(BM_StepPhases)
     ->ArgsProduct({{10000, 50000, 200000}, {1, 0}})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();

@@ -96,3 +96,42 @@ TEST_CASE("threads: wall contacts are summed by the thread owning the particle, 
   CHECK(same);
   MESSAGE("wall contacts " << one.wall_contact_count() << ", histories " << ha.size());
 }
+
+TEST_CASE("phase timing: off by default and no effect on the state; on, the phases add up") {
+  // Config::phase_timing only reads a clock: the state stays byte-identical to a run without it.
+  // The phases inside the force region are measured by each thread within the region the
+  // calling thread times, so (up to the clock's resolution, 1e-6 s of slack) they sum to no
+  // more than force_region; the pair phase of a dense cloud cannot take zero time over 20 steps.
+  for (int threads : {1, 2}) {
+    CAPTURE(threads);
+    FastSim plain = make(threads);
+    Config c = fast_config(threads, KernelPolicy::simd, 2);
+    c.phase_timing = true;
+    FastSim timed(c, settle_box_model(), {}, VerletList<CellGrid>(0.05e-3));
+    fill_cloud(timed, {.n = 2000, .solid_fraction = 0.45, .seed = 3});
+    plain.run(20);
+    timed.run(20);
+    const auto a = state_bytes(plain), b = state_bytes(timed);
+    REQUIRE(a.size() == b.size());
+    CHECK(std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0);
+    const PhaseTimes off = plain.phase_times(0);
+    CHECK(off.integrate == 0.0);
+    CHECK(off.pairs == 0.0);
+    CHECK(off.force_region == 0.0);
+    const int team = parallel::resolve_threads(threads);
+    for (int t = 0; t < team; ++t) {
+      CAPTURE(t);
+      const PhaseTimes p = timed.phase_times(t);
+      CHECK(p.integrate > 0.0);
+      CHECK(p.narrow > 0.0);
+      CHECK(p.pairs > 0.0);
+      CHECK(p.sums > 0.0);
+      CHECK(p.walls >= 0.0);
+      CHECK(p.pair_wait >= 0.0);
+      CHECK(p.near_lists + p.narrow + p.pairs + p.pair_wait + p.sums + p.walls <= p.force_region + 1e-6);
+    }
+    timed.reset_phase_times();
+    CHECK(timed.phase_times(0).pairs == 0.0);
+    CHECK(timed.phase_times(0).integrate == 0.0);
+  }
+}

@@ -92,6 +92,15 @@ class PairContactStore {
     stamp_[k] = now_;
     return hist_[k];
   }
+  /// Hints the cache that pair k's stamp and history are about to be touched (no effect on
+  /// the state). The Simulation calls it for a slice's contacts right after the narrow phase
+  /// found them: with a list larger than the cache the kernel otherwise waits on these loads.
+  void prefetch(std::size_t k) const {
+    __builtin_prefetch(stamp_.data() + k, 1);
+    const char* h = reinterpret_cast<const char*>(hist_.data() + k);
+    __builtin_prefetch(h, 1);
+    __builtin_prefetch(h + sizeof(H) - 1, 1);  // (an entry may straddle two lines)
+  }
   void release(std::size_t k) { stamp_[k] = 0; }
   bool active(std::size_t k) const { return stamp_[k] == now_; }
   const H& history(std::size_t k) const { return hist_[k]; }

@@ -30,6 +30,7 @@
 #include <granule/simd/pair_kernel.hpp>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -44,6 +45,10 @@
 namespace granule {
 
 namespace detail {
+/// Seconds of a monotonic clock (phase timing).
+inline double phase_clock() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
 /// Full access to a Simulation's state, for checkpoint/restart (io/checkpoint.hpp) only.
 struct SimulationAccess;
 }  // namespace detail
@@ -79,6 +84,26 @@ struct Config {
   /// contacts found, their order and so the results are the same as without it (bit for bit);
   /// it only skips candidates that cannot touch yet. 0 turns it off.
   double near_fraction = 0.25;
+  /// Accumulate the wall-clock time of each phase of the steps (Simulation::phase_times; for
+  /// profiling: two clock reads per phase and thread, nothing when off).
+  bool phase_timing = false;
+};
+
+/// Wall-clock seconds spent in each phase of the steps since the last reset, with
+/// Config::phase_timing. integrate, search and force_region are timed by the calling thread;
+/// the phases inside the force region by each thread of the team (Simulation::phase_times(t)),
+/// so pair_wait shows the load imbalance and force_region minus a thread's phases the region's
+/// fork and join.
+struct PhaseTimes {
+  double integrate = 0.0;     ///< kicks and drifts (the fused pass and any closing kick)
+  double search = 0.0;        ///< reorders, neighbour-list updates and the history transfer
+  double force_region = 0.0;  ///< the whole parallel force region
+  double near_lists = 0.0;    ///< near-list builds (the thread's chunk of the candidates)
+  double narrow = 0.0;        ///< contact tests of the near list (or chunk) and the prefetch of the contacts' histories
+  double pairs = 0.0;         ///< pair kernel and accumulation of the contacts found
+  double pair_wait = 0.0;     ///< waiting for the team before the force sums
+  double sums = 0.0;          ///< the force sums (and the barrier that ends them)
+  double walls = 0.0;         ///< particle-wall contacts (the thread's particles)
 };
 
 /// Optional simulation domain: particles whose centre leaves it are removed and reported.
@@ -361,6 +386,20 @@ class Simulation {
   }
   std::size_t wall_contact_count() const { return wall_contacts_; }
 
+  /// The time per phase of the steps since the last reset (Config::phase_timing), as thread t
+  /// of the force region saw it (its own phases inside the region; the calling thread's
+  /// integrate, search and force_region).
+  PhaseTimes phase_times(int t = 0) const {
+    PhaseTimes p = static_cast<std::size_t>(t) < scratch_.size() ? scratch_[static_cast<std::size_t>(t)].phase
+                                                                 : PhaseTimes{};
+    p.integrate = phase_.integrate, p.search = phase_.search, p.force_region = phase_.force_region;
+    return p;
+  }
+  void reset_phase_times() {
+    phase_ = {};
+    for (auto& sc : scratch_) sc.phase = {};
+  }
+
   /// Calls f(i, j, result) for every touching pair (by index) with the current state, without
   /// changing any history (analysis: coordination numbers, stresses).
   template <class F>
@@ -414,6 +453,8 @@ class Simulation {
       prepare_params();  // a wall or material pair added mid-run
     }
     const double dt = cfg_.dt;
+    const bool timing = cfg_.phase_timing;
+    double clk = timing ? detail::phase_clock() : 0.0;
     if constexpr (has_fused_drift) {
       // one pass: [the deferred kick,] kick, drift, the pair kernels' records, the drift's extent
       if (kin_.size() < ps_.size() * simd::kin_stride) kin_.resize(ps_.size() * simd::kin_stride);
@@ -439,12 +480,15 @@ class Simulation {
     // walls with a prescribed motion (moving meshes) move with the particles' drift, so the
     // forces below see both at t + dt
     if constexpr (requires { walls_.advance(dt); }) walls_.advance(dt);
+    if (timing) clk = lap(phase_.integrate, clk);
     if (reorder_due()) reorder();
     if (update_search()) {
       pair_hist_.remap(search_.pairs(), ps_);
       chunks_stale_ = true;
     }
+    if (timing) clk = lap(phase_.search, clk);
     compute_forces<true>();
+    if (timing) clk = lap(phase_.force_region, clk);
     ++steps_;
     time_ = static_cast<double>(steps_) * dt + time_offset_;
     // the end of this step is observed by after_step when a domain is set or a guard is due
@@ -453,6 +497,7 @@ class Simulation {
       kick_deferred_ = true;
     } else {
       integrate([&] { integ_.after_force(ps_, dt); });
+      if (timing) lap(phase_.integrate, clk);
     }
     after_step();
   }
@@ -556,6 +601,13 @@ class Simulation {
     }
   }
 
+  /// Adds the time since t0 to a phase and returns the clock (phase timing).
+  static double lap(double& phase, double t0) {
+    const double t = detail::phase_clock();
+    phase += t - t0;
+    return t;
+  }
+
   /// Runs an integrator phase: inside one parallel region when the integrator's loops are
   /// worksharing loops (Integ::parallel_loops), else on the calling thread.
   template <class F>
@@ -657,6 +709,7 @@ class Simulation {
     std::vector<std::uint32_t> touched;     // per block of 512 particles: the sub-blocks of 16
                                             // the chunk's candidates touch (bit s: [16 s, 16 s + 16))
     bool acc_clean = false;                 // acc is all zeros (the sums of the last step zeroed it)
+    PhaseTimes phase;                       // this thread's phases (Config::phase_timing)
   };
 
   template <bool Commit>
@@ -673,7 +726,10 @@ class Simulation {
     if constexpr (Commit) pair_hist_.begin_pass();
     parallel::run(nt, [&](int t, int team) {
       pair_forces<Commit>(t, team, n);
+      const bool timing = Commit && cfg_.phase_timing;  // (a set-up pass is not a step)
+      const double clk = timing ? detail::phase_clock() : 0.0;
       wall_forces<Commit>(t, team, n);  // after the pair sums (the barrier of their loop)
+      if (timing) lap(scratch_[static_cast<std::size_t>(t)].phase.walls, clk);
     });
     wall_hist_.end(Commit);
     chunks_stale_ = false;
@@ -759,6 +815,8 @@ class Simulation {
     // a contact that ends needs no call: the pass below touches the ones that go on
     // (PairContactStore::begin_pass, in compute_forces)
     const auto end_contact = [](std::uint32_t) {};
+    const bool timing = Commit && cfg_.phase_timing;  // (a set-up pass is not a step)
+    double clk = timing ? detail::phase_clock() : 0.0;
     const PairIndex* list = pairs.data();  // what is tested: the chunk, or its near list
     const std::uint32_t* numbers = nullptr;
     std::size_t first = range.begin, last = range.end;
@@ -769,6 +827,7 @@ class Simulation {
         sc.near_count = simd::close_pairs(pairs.data(), nullptr, range.begin, range.end, kin,
                                           near_margin_, sc.near_k.data(), end_contact);
         for (std::size_t q = 0; q < sc.near_count; ++q) sc.near_pairs[q] = pairs[sc.near_k[q]];
+        if (timing) clk = lap(sc.phase.near_lists, clk);
       }
       list = sc.near_pairs.data(), numbers = sc.near_k.data(), first = 0, last = sc.near_count;
     }
@@ -780,19 +839,28 @@ class Simulation {
     constexpr std::size_t slice = 256;
     std::size_t cnt = 0, b = 0;
     for (std::size_t s0 = first; s0 < last; s0 += slice) {
+      const std::size_t found = cnt;
       cnt += simd::close_pairs(list, numbers, s0, std::min(last, s0 + slice), kin, 0.0,
                                sc.contacts.data() + cnt, end_contact);
+      // the slice's contacts' histories, ahead of their evaluation: in list order but sparse,
+      // and the hardware prefetchers do not keep up (50k bed, one thread: -16 %)
+      if constexpr (Commit)
+        for (std::size_t q = found; q < cnt; ++q) pair_hist_.prefetch(sc.contacts[q]);
+      if (timing) clk = lap(sc.phase.narrow, clk);
       if constexpr (simd::SimdContactModel<Model>)
         if (batched) b = pair_batches<Commit>(sc, acc, b, cnt, false);
+      if (timing) clk = lap(sc.phase.pairs, clk);
     }
     if constexpr (simd::SimdContactModel<Model>)
       if (batched) b = pair_batches<Commit>(sc, acc, b, cnt, true);
     sc.count = cnt;
     for (; b < cnt; ++b) pair_scalar<Commit>(sc.contacts[b], acc);
+    if (timing) clk = lap(sc.phase.pairs, clk);
 
     if (team > 1) {
       GRANULE_OMP_BARRIER
     }
+    if (timing) clk = lap(sc.phase.pair_wait, clk);
     // F = m g + F_ext + contacts, T = T_ext + contacts, particle by particle, in thread order
     double *f0 = ps_.force.col(0), *f1 = ps_.force.col(1), *f2 = ps_.force.col(2);
     double *t0 = ps_.torque.col(0), *t1 = ps_.torque.col(1), *t2 = ps_.torque.col(2);
@@ -841,6 +909,7 @@ class Simulation {
     }
     // (after the loop's barrier every thread's touched records are zero; no other was written)
     sc.acc_clean = true;
+    if (timing) lap(sc.phase.sums, clk);
   }
 
   /// Adds one contact's result to an accumulation buffer (j gets -force).
@@ -1320,6 +1389,7 @@ class Simulation {
   MaterialTable materials_;
   PairTable<Params> params_;
   PairContactStore<History> pair_hist_;
+  PhaseTimes phase_;  // the calling thread's phases (Config::phase_timing)
   WallContactStore<History> wall_hist_;
   double time_ = 0.0, time_offset_ = 0.0;
   std::uint64_t steps_ = 0, next_id_ = 0;
