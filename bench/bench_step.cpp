@@ -81,6 +81,12 @@ static void BM_StepPhases(benchmark::State& state) {
   state.counters["us_walls"] = p.walls * per;
   state.counters["us_region_rest"] =
       (p.force_region - p.near_lists - p.narrow - p.pairs - p.pair_wait - p.sums - p.walls) * per;
+  if (parallel::resolve_threads(threads) > 1) {  // the last thread's own view of the region
+    const PhaseTimes q = sim.phase_times(parallel::resolve_threads(threads) - 1);
+    state.counters["us_last_narrow_pairs"] = (q.narrow + q.pairs) * per;
+    state.counters["us_last_pair_wait"] = q.pair_wait * per;
+    state.counters["us_last_sums"] = q.sums * per;
+  }
   state.counters["us_timed"] = (p.integrate + p.search + p.force_region) * per;  // the phases above
   state.SetLabel(std::string(synthetic ? "synthetic" : "settle-box") + " threads=" +
                  std::to_string(parallel::resolve_threads(threads)));

@@ -7,7 +7,9 @@
 
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <random>
@@ -176,4 +178,67 @@ TEST_CASE("truncated, corrupted and mismatched checkpoints are refused with a cl
   }
   CHECK(message([&] { load_checkpoint("/nonexistent/granule.ckpt", fresh->sim); }).find("cannot open") !=
         std::string::npos);
+}
+
+TEST_CASE("restart: the pair list is split over the threads as in the uninterrupted run") {
+  // The Simulation weighs each candidate by whether it touched at the list's build (at the
+  // list's reference positions, which the checkpoint keeps), not by the current contacts:
+  // a split from the current state would differ after a restart whenever contacts have changed
+  // since the last build (and with it the order of the force sums, so the bits). The stop is
+  // made at such a step.
+  if (!parallel::has_openmp) {
+    MESSAGE("built without OpenMP: one thread, nothing is split");
+    return;
+  }
+  auto full = make_funnel(1e6, 2);
+  advance(*full, 2000);  // discharging (the plug went at 1500): many contacts, changing
+  const auto touching = [](const Sim& sim, const double* x, const double* y, const double* z) {
+    std::vector<std::uint8_t> t;
+    const double* r = sim.particles().radius.data();
+    for (const PairIndex& p : sim.search().pairs()) {
+      const double dx = x[p.i] - x[p.j], dy = y[p.i] - y[p.j], dz = z[p.i] - z[p.j];
+      t.push_back(dx * dx + dy * dy + dz * dz < (r[p.i] + r[p.j]) * (r[p.i] + r[p.j]) ? 1 : 0);
+    }
+    return t;
+  };
+  std::size_t changed = 0;
+  while (full->sim.steps() < 2400 && changed == 0) {
+    advance(*full, full->sim.steps() + 1);
+    const Sim& s = full->sim;
+    const std::size_t n = s.size();
+    const auto x0 = s.search().reference_positions();
+    REQUIRE(x0.size() == 3 * n);
+    const auto then = touching(s, x0.data(), x0.data() + n, x0.data() + 2 * n);
+    const auto now = touching(s, s.particles().position.col(0), s.particles().position.col(1),
+                              s.particles().position.col(2));
+    changed = 0;
+    for (std::size_t k = 0; k < then.size(); ++k) changed += then[k] != now[k];
+  }
+  REQUIRE(changed > 0);  // contacts have changed since the last build
+  const auto image = checkpoint_bytes(full->sim, {});
+  auto resumed = make_funnel(1e6, 2);
+  restore_checkpoint_bytes(resumed->sim, image);
+  const std::uint64_t stop = full->sim.steps();
+  advance(*full, stop + 1);
+  advance(*resumed, stop + 1);
+  const auto a = full->sim.thread_chunks(), b = resumed->sim.thread_chunks();
+  REQUIRE(a.size() == 3);
+  CHECK(std::vector<std::size_t>(a.begin(), a.end()) == std::vector<std::size_t>(b.begin(), b.end()));
+  CHECK(a[1] > 0);
+  CHECK(a[1] < a[2]);
+  {  // the two chunks weigh the same (1 per candidate, 11 per contact at the build) to one candidate
+    const Sim& s = full->sim;
+    const std::size_t n = s.size();
+    const auto x0 = s.search().reference_positions();
+    const auto t = touching(s, x0.data(), x0.data() + n, x0.data() + 2 * n);
+    long w0 = 0, w1 = 0;
+    for (std::size_t k = 0; k < t.size(); ++k) (k < a[1] ? w0 : w1) += t[k] != 0 ? 11 : 1;
+    CAPTURE(w0);
+    CAPTURE(w1);
+    CHECK(std::labs(w0 - w1) <= 22);
+    CHECK(std::count(t.begin(), t.end(), 1) > 0);
+  }
+  advance(*full, stop + 200);
+  advance(*resumed, stop + 200);
+  CHECK(same_bits(resumed->sim.particles(), full->sim.particles()));
 }

@@ -386,6 +386,10 @@ class Simulation {
   }
   std::size_t wall_contact_count() const { return wall_contacts_; }
 
+  /// The split of the candidate list over the force region's threads: thread t tests
+  /// candidates [c[t], c[t + 1]) (weighted by contact at the list's build; diagnostics).
+  std::span<const std::size_t> thread_chunks() const { return chunk_bounds_; }
+
   /// The time per phase of the steps since the last reset (Config::phase_timing), as thread t
   /// of the force region saw it (its own phases inside the region; the calling thread's
   /// integrate, search and force_region).
@@ -719,6 +723,7 @@ class Simulation {
     if (scratch_.size() < static_cast<std::size_t>(nt)) scratch_.resize(static_cast<std::size_t>(nt));
     if (kin_.size() < n * simd::kin_stride) kin_.resize(n * simd::kin_stride);
     if (nt != chunk_threads_) chunks_stale_ = true;
+    if (chunks_stale_) split_pairs(nt);
     if constexpr (Commit) update_near_state(n);
     near_wall_.resize(n);
     near_revolved_.resize(n);
@@ -747,6 +752,42 @@ class Simulation {
     std::size_t wcontacts = 0;
     for (int t = 0; t < nt; ++t) wcontacts += scratch_[static_cast<std::size_t>(t)].wall_contacts;
     wall_contacts_ = wcontacts;
+  }
+
+  /// Splits the candidate list into nt contiguous chunks, one per thread, of about equal work.
+  /// A candidate costs its contact test each step, a contact about ten times more (the pair
+  /// kernel and the accumulation; 10k bed, one thread: ~1.5 ns per candidate tested, ~16 ns per
+  /// contact), so with a Verlet list each candidate weighs 1 + 10 x [touching at the list's
+  /// build] (its reference positions: the split is a function of checkpointed state, and a
+  /// restarted run splits as the uninterrupted one did); other searches split the candidates
+  /// evenly. An even split of a bed whose contact density varies along the curve (the tiled
+  /// 200k bed) left one thread ~20 % more contacts.
+  void split_pairs(int nt) {
+    const auto pairs = search_.pairs();
+    const std::size_t m = pairs.size(), team = static_cast<std::size_t>(nt);
+    chunk_bounds_.resize(team + 1);
+    chunk_bounds_[0] = 0;
+    for (std::size_t t = 1; t <= team; ++t) chunk_bounds_[t] = parallel::split(m, static_cast<int>(t) - 1, nt).end;
+    if constexpr (requires { search_.reference_positions(); }) {
+      const std::span<const double> x0 = search_.reference_positions();
+      const std::size_t n = ps_.size();
+      if (team < 2 || x0.size() != 3 * n) return;
+      const double *x = x0.data(), *y = x + n, *z = y + n, *r = ps_.radius.data();
+      const auto weight = [&](std::size_t k) -> std::uint64_t {
+        const Index i = pairs[k].i, j = pairs[k].j;
+        const double dx = x[i] - x[j], dy = y[i] - y[j], dz = z[i] - z[j], rs = r[i] + r[j];
+        return dx * dx + dy * dy + dz * dz < rs * rs ? 11u : 1u;
+      };
+      std::uint64_t total = 0;
+      for (std::size_t k = 0; k < m; ++k) total += weight(k);
+      std::uint64_t acc = 0;
+      std::size_t t = 1;
+      for (std::size_t k = 0; k < m && t < team; ++k) {
+        acc += weight(k);
+        while (t < team && acc * team >= total * t) chunk_bounds_[t++] = k + 1;
+      }
+      for (; t < team; ++t) chunk_bounds_[t] = m;
+    }
   }
 
   /// Decides whether the near lists are rebuilt this step (before the force region): with every
@@ -783,7 +824,8 @@ class Simulation {
     if (!kin_packed_) simd::pack_kinematics(ps_, kin);  // a worksharing loop
     const auto pairs = search_.pairs();
     ThreadScratch& sc = scratch_[static_cast<std::size_t>(t)];
-    const parallel::Range range = parallel::split(pairs.size(), t, team);
+    const parallel::Range range{chunk_bounds_[static_cast<std::size_t>(t)],
+                                chunk_bounds_[static_cast<std::size_t>(t) + 1]};
 
     // the parts of the buffer this chunk's candidates can touch (recomputed when the list
     // changed): per block of the sum loop, a bit per sub-block of 16 particles. With a spatial
@@ -1401,6 +1443,7 @@ class Simulation {
   // performance state (scratch: not part of the physical state)
   int nthreads_ = 1, chunk_threads_ = 0;
   bool chunks_stale_ = true;
+  std::vector<std::size_t> chunk_bounds_;  // thread t's candidates: [bounds[t], bounds[t + 1])
   bool near_stale_ = true;      // the near lists must be rebuilt before the next contact test
   double near_margin_ = 0.0;    // margin of the current near lists [m] (0: no near lists)
   std::size_t near_builds_ = 0;

@@ -69,6 +69,10 @@ class VerletList {
     return valid_ && ps.size() == n_built_ ? max_squared_displacement(ps, x0_, threads) : 0.0;
   }
   std::span<const PairIndex> pairs() const { return pairs_; }
+  /// The positions the list was built from, column by column (x..., y..., z...; empty before the
+  /// first build). Part of the checkpointed state, so anything derived from them (the
+  /// Simulation's split of the list over threads) is the same after a restart.
+  std::span<const double> reference_positions() const { return x0_; }
   void invalidate() { valid_ = false; }
   /// Number of builds so far.
   std::size_t builds() const { return builds_; }
