@@ -11,6 +11,10 @@ endforeach()
 add_executable(settle_box settle_box.cpp)
 target_link_libraries(settle_box PRIVATE granule::granule granule_project_options)
 granule_enable_warnings(settle_box)
+# the machine's memory latency and bandwidth against the working-set size (bench/README.md)
+add_executable(machine_probe machine_probe.cpp)
+target_link_libraries(machine_probe PRIVATE granule_project_options)
+granule_enable_warnings(machine_probe)
 # the anchors' settled beds, when the shared folder is next to the repository
 set(GRANULE_ANCHOR_DIR "${PROJECT_SOURCE_DIR}/../shared/anchors/settle-box" CACHE PATH
     "settle-box anchor folder (benchmarks fall back to a synthetic bed without it)")
@@ -26,10 +30,12 @@ if(GRANULE_BUILD_TESTS)
     get_filename_component(name ${src} NAME_WE)
     set(_filter ".")
     if(name STREQUAL "bench_step")
-      set(_filter "BM_Step/10000/")  # the 50k and 200k beds take long to set up
+      set(_filter "BM_Step(Phases)?/10000/")  # the 50k and 200k beds take long to set up
     endif()
     add_test(NAME "bench smoke: ${name}"
              COMMAND ${name} --benchmark_min_time=0.01 --benchmark_filter=${_filter})
     set_tests_properties("bench smoke: ${name}" PROPERTIES LABELS bench TIMEOUT 600)
   endforeach()
+  add_test(NAME "bench smoke: machine_probe" COMMAND machine_probe --max-mib 1)
+  set_tests_properties("bench smoke: machine_probe" PROPERTIES LABELS bench TIMEOUT 600)
 endif()
