@@ -71,3 +71,29 @@ static void BM_BruteForceBuild(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * state.range(0));
 }
 BENCHMARK(BM_BruteForceBuild)->Arg(1024)->Arg(4096)->Unit(benchmark::kMillisecond);
+
+// The history transfer of a list rebuild (PairContactStore::remap): the bed after a few steps,
+// its contacts' histories carried to the same list again (every contact found again; a rebuild
+// transfers them to a new list the same way). items/s = candidates/s.
+static void BM_HistoryTransfer(benchmark::State& state) {
+  const auto n = static_cast<std::size_t>(state.range(0));
+  bool synthetic = false;
+  const Dump d = bed(n, synthetic);
+  Sim sim(config(1), settle_box_model(), {}, search());
+  fill(sim, d);
+  sim.run(5);
+  const auto pairs = sim.search().pairs();
+  PairContactStore<Sim::History> hist;
+  hist.remap(pairs, sim.particles());
+  std::size_t contacts = 0;
+  for (std::size_t k = 0; k < pairs.size(); ++k)
+    if (sim.pair_histories().active(k)) hist.touch(k), ++contacts;
+  for (auto _ : state) {
+    hist.remap(pairs, sim.particles());
+    benchmark::DoNotOptimize(hist.history(0));
+  }
+  state.counters["contacts"] = static_cast<double>(contacts);
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(pairs.size()));
+  state.SetLabel(synthetic ? "synthetic" : "settle-box");
+}
+BENCHMARK(BM_HistoryTransfer)->Arg(10000)->Arg(50000)->Arg(200000)->Unit(benchmark::kMillisecond);
