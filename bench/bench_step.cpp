@@ -7,9 +7,11 @@
 // a program runs many steps; run(n) defers each inner step's second half kick into the next
 // step's pass, which a loop of step() calls cannot).
 // BM_StepPhases: the same steps with Config::phase_timing, each phase's wall time per
-// particle-step as a counter (thread 0's view; phase_wait = its wait for the team before the
-// sums, region_rest = the force region's fork and join and the wall set-up outside the phases):
-// which part of the step grows with N, and which does not scale with threads.
+// particle-step as a counter (thread 0's view; us_pair_wait = its wait for the team before the
+// sums, us_region_rest = the force region's fork and join and the set-up outside the phases;
+// us_last_* = the last thread's own pair work, wait and sums; near_builds = near-list builds
+// since the start, set-up included): which part of the step grows with N, and which does not
+// scale with threads.
 #include "bench_support.hpp"
 
 #include <benchmark/benchmark.h>

@@ -99,7 +99,8 @@ struct PhaseTimes {
   double search = 0.0;        ///< reorders, neighbour-list updates and the history transfer
   double force_region = 0.0;  ///< the whole parallel force region
   double near_lists = 0.0;    ///< near-list builds (the thread's chunk of the candidates)
-  double narrow = 0.0;        ///< contact tests of the near list (or chunk) and the prefetch of the contacts' histories
+  double narrow = 0.0;        ///< contact tests of the near list (or chunk), with the prefetch
+                              ///< of the contacts' histories
   double pairs = 0.0;         ///< pair kernel and accumulation of the contacts found
   double pair_wait = 0.0;     ///< waiting for the team before the force sums
   double sums = 0.0;          ///< the force sums (and the barrier that ends them)
@@ -767,7 +768,8 @@ class Simulation {
     const std::size_t m = pairs.size(), team = static_cast<std::size_t>(nt);
     chunk_bounds_.resize(team + 1);
     chunk_bounds_[0] = 0;
-    for (std::size_t t = 1; t <= team; ++t) chunk_bounds_[t] = parallel::split(m, static_cast<int>(t) - 1, nt).end;
+    for (std::size_t t = 1; t <= team; ++t)
+      chunk_bounds_[t] = parallel::split(m, static_cast<int>(t) - 1, nt).end;
     if constexpr (requires { search_.reference_positions(); }) {
       const std::span<const double> x0 = search_.reference_positions();
       const std::size_t n = ps_.size();
