@@ -13,12 +13,12 @@
 namespace granule {
 
 namespace detail {
-/// Appends (i, j) ordered so that the smaller particle id comes first.
+/// Appends (i, j) ordered so that the smaller particle id comes first. Branch-free: which one
+/// has the smaller id is a coin toss in a reordered store, and a branch on it was mispredicted
+/// half the time in the searches' inner loops.
 inline void push_pair(const ParticleStore& ps, Index i, Index j, std::vector<PairIndex>& out) {
-  if (ps.id[i] < ps.id[j])
-    out.push_back({i, j});
-  else
-    out.push_back({j, i});
+  const bool keep = ps.id[i] < ps.id[j];
+  out.push_back({keep ? i : j, keep ? j : i});
 }
 }  // namespace detail
 

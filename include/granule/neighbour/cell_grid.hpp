@@ -199,19 +199,23 @@ class CellGrid {
     const __m512d vx = _mm512_set1_pd(xi), vy = _mm512_set1_pd(yi), vz = _mm512_set1_pd(zi);
     const __m512d vr = _mm512_set1_pd(ri), vskin = _mm512_set1_pd(skin);
     const __m256i vi = _mm256_set1_epi32(static_cast<int>(i));
-    for (; s + 8 <= s1; s += 8) {
-      const __m256i js = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(sorted_.data() + s));
-      const __m512d rj = _mm512_loadu_pd(sr_.data() + s);
+    // whole groups of eight, then the row's last 1-7 candidates as one masked group (a row of
+    // three cells holds a dozen or so candidates: the tail was a third of the tests)
+    for (; s < s1; s += 8) {
+      const __mmask8 live =
+          s + 8 <= s1 ? __mmask8{0xff} : static_cast<__mmask8>((1u << (s1 - s)) - 1u);
+      const __m256i js = _mm256_maskz_loadu_epi32(live, sorted_.data() + s);
+      const __m512d rj = _mm512_maskz_loadu_pd(live, sr_.data() + s);
       __mmask8 mine = _mm256_cmpgt_epu32_mask(js, vi);
       if constexpr (SizeAware)
         mine = _mm512_cmp_pd_mask(rj, vr, _CMP_LT_OQ) | (_mm512_cmp_pd_mask(rj, vr, _CMP_EQ_OQ) & mine);
-      const __m512d dx = _mm512_sub_pd(vx, _mm512_loadu_pd(sx_.data() + s));
-      const __m512d dy = _mm512_sub_pd(vy, _mm512_loadu_pd(sy_.data() + s));
-      const __m512d dz = _mm512_sub_pd(vz, _mm512_loadu_pd(sz_.data() + s));
+      const __m512d dx = _mm512_sub_pd(vx, _mm512_maskz_loadu_pd(live, sx_.data() + s));
+      const __m512d dy = _mm512_sub_pd(vy, _mm512_maskz_loadu_pd(live, sy_.data() + s));
+      const __m512d dz = _mm512_sub_pd(vz, _mm512_maskz_loadu_pd(live, sz_.data() + s));
       const __m512d d2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)),
                                        _mm512_mul_pd(dz, dz));
       const __m512d cut = _mm512_add_pd(_mm512_add_pd(vr, rj), vskin);
-      unsigned hit = mine & _mm512_cmp_pd_mask(d2, _mm512_mul_pd(cut, cut), _CMP_LT_OQ);
+      unsigned hit = live & mine & _mm512_cmp_pd_mask(d2, _mm512_mul_pd(cut, cut), _CMP_LT_OQ);
       for (; hit != 0; hit &= hit - 1) detail::push_pair(ps, i, sorted_[s + static_cast<unsigned>(__builtin_ctz(hit))], out);
     }
 #endif
