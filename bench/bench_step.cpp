@@ -19,6 +19,15 @@
 using namespace granule;
 using namespace granule::bench;
 
+// Every N runs the same window: 100 iterations of run(10), 1000 steps (5 ms of simulated time)
+// from the same start, so the costs per particle-step compare the same stretch of the beds'
+// motion. (With a minimum time instead, 10k ran ~5000 steps and 200k ~130, all of them in the
+// first steps after the start, where the beds -- restarted without contact history -- move most
+// and the lists are rebuilt most often.) The synthetic cloud that stands in without the anchor
+// beds (CI) is not at rest -- it overlaps and flies apart -- and runs one iteration, to show that
+// the benchmark runs.
+static const benchmark::IterationCount window = anchor_beds() ? 100 : 1;
+
 static void BM_Step(benchmark::State& state) {
   const auto n = static_cast<std::size_t>(state.range(0));
   const int threads = static_cast<int>(state.range(1));
@@ -49,6 +58,7 @@ static void BM_Step(benchmark::State& state) {
 }
 BENCHMARK(BM_Step)
     ->ArgsProduct({{10000, 50000, 200000}, {1, 0}})
+    ->Iterations(window)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
@@ -95,5 +105,6 @@ static void BM_StepPhases(benchmark::State& state) {
 }
 BENCHMARK(BM_StepPhases)
     ->ArgsProduct({{10000, 50000, 200000}, {1, 0}})
+    ->Iterations(window)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();

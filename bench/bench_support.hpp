@@ -3,8 +3,8 @@
 // Shared set-up of the benchmarks: the settle-box beds (LIGGGHTS dumps of settled polydisperse
 // beds, anchors/settle-box/: the reference powder's PSD scaled to d50 = 1 mm) with the anchor's
 // model, material and walls. N = 10 000 and 50 000 are the anchor's own beds; 200 000 tiles the
-// 50 000 bed 2 x 2 in x and y (a 40 mm box). Without the anchor folder (CI) a seeded random
-// cloud of the same PSD stands in (labelled "synthetic").
+// 50 000 bed 2 x 2 in x and y, mirrored (a 40 mm box). Without the anchor folder (CI) a seeded
+// random cloud of the same PSD stands in (labelled "synthetic").
 #include <granule/granule.hpp>
 
 #include <fstream>
@@ -82,6 +82,11 @@ inline Dump synthetic_bed(std::size_t n) {
   return d;
 }
 
+/// Whether the anchor's settled beds are there (else bed() returns the synthetic cloud).
+inline bool anchor_beds() {
+  return std::ifstream(std::string(GRANULE_ANCHOR_DIR) + "/box10000_settled.txt").good();
+}
+
 /// The bed of n = 10 000, 50 000 or 200 000 particles; `synthetic` tells whether it is made up.
 inline Dump bed(std::size_t n, bool& synthetic) {
   const std::string dir = GRANULE_ANCHOR_DIR;
@@ -89,18 +94,23 @@ inline Dump bed(std::size_t n, bool& synthetic) {
   Dump d = read_dump(file);
   synthetic = d.atoms.empty();
   if (synthetic) return synthetic_bed(n);
-  if (n > 50000) {  // tile 2 x 2
-    const double lx = d.hi[0] - d.lo[0], ly = d.hi[1] - d.lo[1];
+  if (n > 50000) {  // 2 x 2 tiles, mirrored across the seams
+    // Each new tile is the 50k bed reflected in x and/or y (velocities too), so a particle that
+    // leaned on a side wall now leans on its own mirror image at the seam: the seam supports the
+    // bed as the wall did. (Translated copies left a planar crack there -- particles that touched
+    // opposite walls facing each other with no overlap and no lateral support -- along which the
+    // bed slumped: 7 list builds per 1000 steps against 4 on the 50k bed itself.)
+    const double two_hi[2] = {2.0 * d.hi[0], 2.0 * d.hi[1]};
     const std::size_t m = d.atoms.size();
     for (int t = 1; t < 4; ++t)
       for (std::size_t i = 0; i < m; ++i) {
         Atom a = d.atoms[i];
-        a.x += (t & 1) * lx;
-        a.y += (t >> 1) * ly;
+        if (t & 1) a.x = two_hi[0] - a.x, a.vx = -a.vx;
+        if (t >> 1) a.y = two_hi[1] - a.y, a.vy = -a.vy;
         d.atoms.push_back(a);
       }
-    d.hi[0] += lx;
-    d.hi[1] += ly;
+    d.hi[0] = two_hi[0] - d.lo[0];
+    d.hi[1] = two_hi[1] - d.lo[1];
   }
   return d;
 }
