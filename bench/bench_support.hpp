@@ -98,8 +98,9 @@ inline Dump bed(std::size_t n, bool& synthetic) {
     // Each new tile is the 50k bed reflected in x and/or y (velocities too), so a particle that
     // leaned on a side wall now leans on its own mirror image at the seam: the seam supports the
     // bed as the wall did. (Translated copies left a planar crack there -- particles that touched
-    // opposite walls facing each other with no overlap and no lateral support -- along which the
-    // bed slumped: 7 list builds per 1000 steps against 4 on the 50k bed itself.)
+    // opposite walls facing each other with no overlap and no lateral support -- and that bed
+    // loosened: 2 x contacts / N = 3.1-3.2 over the timed steps, against 4.03 mirrored and 4.05
+    // on the 50k bed itself.)
     const double two_hi[2] = {2.0 * d.hi[0], 2.0 * d.hi[1]};
     const std::size_t m = d.atoms.size();
     for (int t = 1; t < 4; ++t)

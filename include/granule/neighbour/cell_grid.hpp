@@ -200,7 +200,8 @@ class CellGrid {
     const __m512d vr = _mm512_set1_pd(ri), vskin = _mm512_set1_pd(skin);
     const __m256i vi = _mm256_set1_epi32(static_cast<int>(i));
     // whole groups of eight, then the row's last 1-7 candidates as one masked group (a row of
-    // three cells holds a dozen or so candidates: the tail was a third of the tests)
+    // three small cells holds a few dozen candidates, and testing the tail one by one, with a
+    // mispredicted branch or two each, took half of the size-aware build: BM_CellGridBuild)
     for (; s < s1; s += 8) {
       const __mmask8 live =
           s + 8 <= s1 ? __mmask8{0xff} : static_cast<__mmask8>((1u << (s1 - s)) - 1u);
