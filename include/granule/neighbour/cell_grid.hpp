@@ -220,7 +220,7 @@ class CellGrid {
       for (; hit != 0; hit &= hit - 1) detail::push_pair(ps, i, sorted_[s + static_cast<unsigned>(__builtin_ctz(hit))], out);
     }
 #endif
-    for (; s < s1; ++s) {
+    for (; s < s1; ++s) {  // (with AVX-512 nothing is left here; without it, the whole row)
       const Index j = sorted_[s];
       const double rj = sr_[s];
       if (SizeAware ? !(rj < ri || (rj == ri && j > i)) : j <= i) continue;
