@@ -36,6 +36,10 @@ if(GRANULE_BUILD_TESTS)
              COMMAND ${name} --benchmark_min_time=0.01 --benchmark_filter=${_filter})
     set_tests_properties("bench smoke: ${name}" PROPERTIES LABELS bench TIMEOUT 600)
   endforeach()
+  add_test(NAME "bench: settle_box command line and --tile"
+           COMMAND ${CMAKE_COMMAND} -DSETTLE_BOX=$<TARGET_FILE:settle_box>
+                   -DWORK=${CMAKE_CURRENT_BINARY_DIR}/settle_box_cli -P ${CMAKE_CURRENT_SOURCE_DIR}/settle_box_cli.cmake)
+  set_tests_properties("bench: settle_box command line and --tile" PROPERTIES LABELS bench TIMEOUT 120)
   add_test(NAME "bench smoke: machine_probe" COMMAND machine_probe --max-mib 1)
   set_tests_properties("bench smoke: machine_probe" PROPERTIES LABELS bench TIMEOUT 600)
 endif()

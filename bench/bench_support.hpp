@@ -87,6 +87,27 @@ inline bool anchor_beds() {
   return std::ifstream(std::string(GRANULE_ANCHOR_DIR) + "/box10000_settled.txt").good();
 }
 
+/// Tiles the bed 2 x 2 in x and y, mirrored across the seams (the 200k bed from the 50k one).
+/// Each new tile is the bed reflected in x and/or y (velocities too), so a particle that leaned
+/// on a side wall now leans on its own mirror image at the seam: the seam supports the bed as
+/// the wall did. (Translated copies left a planar crack there -- particles that touched opposite
+/// walls facing each other with no overlap and no lateral support -- and that bed loosened:
+/// 2 x contacts / N = 3.1-3.2 over the timed steps, against 4.03 mirrored and 4.05 on the 50k
+/// bed itself.)
+inline void tile_mirrored(Dump& d) {
+  const double two_hi[2] = {2.0 * d.hi[0], 2.0 * d.hi[1]};
+  const std::size_t m = d.atoms.size();
+  for (int t = 1; t < 4; ++t)
+    for (std::size_t i = 0; i < m; ++i) {
+      Atom a = d.atoms[i];
+      if (t & 1) a.x = two_hi[0] - a.x, a.vx = -a.vx;
+      if (t >> 1) a.y = two_hi[1] - a.y, a.vy = -a.vy;
+      d.atoms.push_back(a);
+    }
+  d.hi[0] = two_hi[0] - d.lo[0];
+  d.hi[1] = two_hi[1] - d.lo[1];
+}
+
 /// The bed of n = 10 000, 50 000 or 200 000 particles; `synthetic` tells whether it is made up.
 inline Dump bed(std::size_t n, bool& synthetic) {
   const std::string dir = GRANULE_ANCHOR_DIR;
@@ -94,25 +115,7 @@ inline Dump bed(std::size_t n, bool& synthetic) {
   Dump d = read_dump(file);
   synthetic = d.atoms.empty();
   if (synthetic) return synthetic_bed(n);
-  if (n > 50000) {  // 2 x 2 tiles, mirrored across the seams
-    // Each new tile is the 50k bed reflected in x and/or y (velocities too), so a particle that
-    // leaned on a side wall now leans on its own mirror image at the seam: the seam supports the
-    // bed as the wall did. (Translated copies left a planar crack there -- particles that touched
-    // opposite walls facing each other with no overlap and no lateral support -- and that bed
-    // loosened: 2 x contacts / N = 3.1-3.2 over the timed steps, against 4.03 mirrored and 4.05
-    // on the 50k bed itself.)
-    const double two_hi[2] = {2.0 * d.hi[0], 2.0 * d.hi[1]};
-    const std::size_t m = d.atoms.size();
-    for (int t = 1; t < 4; ++t)
-      for (std::size_t i = 0; i < m; ++i) {
-        Atom a = d.atoms[i];
-        if (t & 1) a.x = two_hi[0] - a.x, a.vx = -a.vx;
-        if (t >> 1) a.y = two_hi[1] - a.y, a.vy = -a.vy;
-        d.atoms.push_back(a);
-      }
-    d.hi[0] = two_hi[0] - d.lo[0];
-    d.hi[1] = two_hi[1] - d.lo[1];
-  }
+  if (n > 50000) tile_mirrored(d);
   return d;
 }
 

@@ -10,6 +10,9 @@
 // Extra diagnostics (energies, wall contacts, list builds, peak memory) go to stderr.
 //
 // usage: settle_box --data FILE [--steps M] [--threads T] [--reorder K] [--scalar] [--uniform-cells]
+//                   [--near F] [--tile]
+// --tile: the bed tiled 2 x 2 in x and y, mirrored across the seams (bench_step's 200k bed is
+// box50000_settled.txt tiled so), in a box twice as wide and deep.
 #include <granule/granule.hpp>
 
 #include "bench_support.hpp"
@@ -63,6 +66,7 @@ int main(int argc, char** argv) {
   bool scalar = false;
   bool uniform_cells = false;
   double near = -1.0;
+  bool tile = false;
   for (int a = 1; a < argc; ++a) {
     const std::string arg = argv[a];
     auto next = [&]() -> std::string {
@@ -83,10 +87,12 @@ int main(int argc, char** argv) {
       uniform_cells = true;
     else if (arg == "--near")
       near = std::stod(next());
+    else if (arg == "--tile")
+      tile = true;
     else {
       std::fprintf(stderr,
                    "usage: settle_box --data FILE [--steps M] [--threads T] [--reorder K] "
-                   "[--scalar] [--uniform-cells] [--near F]\n");
+                   "[--scalar] [--uniform-cells] [--near F] [--tile]\n");
       return 2;
     }
   }
@@ -94,7 +100,8 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "settle_box: --data FILE is required\n");
     return 2;
   }
-  const Dump d = read_dump(data);
+  Dump d = read_dump(data);
+  if (tile) granule::bench::tile_mirrored(d);  // bench_step's 200k bed from the 50k dump
 
   using Model = Contact<Hertz, Mindlin, Cdt>;
   Model model;
