@@ -886,10 +886,18 @@ class Simulation {
       const std::size_t found = cnt;
       cnt += simd::close_pairs(list, numbers, s0, std::min(last, s0 + slice), kin, 0.0,
                                sc.contacts.data() + cnt, end_contact);
-      // the slice's contacts' histories, ahead of their evaluation: in list order but sparse,
-      // and the hardware prefetchers do not keep up (50k bed, one thread: -16 %)
+      // the slice's contacts' histories and their two accumulation records, ahead of their
+      // evaluation: in list order but sparse, and the hardware prefetchers do not keep up
+      // (histories: 50k bed, one thread, -16 %; the records: 200k bed, -9 %, where cachegrind
+      // put half a DRAM miss per contact on the accumulation's read-modify-write,
+      // bench/cachegrind_step.sh). Prefetching the records' second line too gained nothing.
       if constexpr (Commit)
-        for (std::size_t q = found; q < cnt; ++q) pair_hist_.prefetch(sc.contacts[q]);
+        for (std::size_t q = found; q < cnt; ++q) {
+          const std::uint32_t k = sc.contacts[q];
+          pair_hist_.prefetch(k);
+          __builtin_prefetch(acc + AS * pairs[k].i, 1);
+          __builtin_prefetch(acc + AS * pairs[k].j, 1);
+        }
       if (timing) clk = lap(sc.phase.narrow, clk);
       if constexpr (simd::SimdContactModel<Model>)
         if (batched) b = pair_batches<Commit>(sc, acc, b, cnt, false);
