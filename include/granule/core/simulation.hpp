@@ -888,9 +888,10 @@ class Simulation {
                                sc.contacts.data() + cnt, end_contact);
       // the slice's contacts' histories and their two accumulation records, ahead of their
       // evaluation: in list order but sparse, and the hardware prefetchers do not keep up
-      // (histories: 50k bed, one thread, -16 %; the records: 200k bed, -9 %, where cachegrind
-      // put half a DRAM miss per contact on the accumulation's read-modify-write,
-      // bench/cachegrind_step.sh). Prefetching the records' second line too gained nothing.
+      // (histories: 50k bed, one thread, -16 %; accumulation records: 200k bed, one thread,
+      // -7 %, where cachegrind put half a DRAM miss per contact on the accumulation's
+      // read-modify-write, bench/cachegrind_step.sh). The kinematic records' second lines
+      // prefetched too: no gain.
       if constexpr (Commit)
         for (std::size_t q = found; q < cnt; ++q) {
           const std::uint32_t k = sc.contacts[q];
