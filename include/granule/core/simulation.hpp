@@ -1042,9 +1042,7 @@ class Simulation {
       for (; b + P * W <= full; b += P * W) {
         const std::uint32_t* ks = sc.contacts.data() + b;
         if (!lanes(ks, P * W)) break;  // mixed materials: batch by batch from here
-        // the accumulation records of the next pack's j particles (anywhere in the buffer)
-        for (std::size_t l = P * W; l < 2 * P * W && b + l < to; ++l)
-          __builtin_prefetch(acc + simd::acc_stride * pairs[ks[l]].j, 1);
+        // (the accumulation records were prefetched with the slice's contacts, in pair_forces)
         simd::evaluate_pairs_packed<Commit, P>(model_, params_(mat[ii[0]], mat[jj[0]]), kin_.data(),
                                                ii, jj, hp, cfg_.dt, out);
         for (std::size_t q = 0; q < P; ++q) simd::accumulate_batch(acc, ii + W * q, jj + W * q, out[q], W);
