@@ -16,11 +16,23 @@ granule_enable_warnings(hall_flow)
 if(GRANULE_BUILD_TESTS)
   find_package(doctest QUIET)
   if(doctest_FOUND)
-    add_executable(hall_flow_tests tests/test_case_file.cpp)
-    target_link_libraries(hall_flow_tests PRIVATE doctest::doctest nlohmann_json::nlohmann_json granule_project_options)
+    # the example's unit tests (tests/*.cpp): one doctest executable, one ctest entry per file
+    # (doctest's --source-file filter); an entry that runs no test case fails
+    add_executable(hall_flow_tests tests/main.cpp tests/test_case_file.cpp tests/test_psd.cpp
+                   tests/test_run_state.cpp)
+    target_link_libraries(hall_flow_tests PRIVATE doctest::doctest granule::granule
+                          nlohmann_json::nlohmann_json granule_project_options)
     target_compile_features(hall_flow_tests PRIVATE cxx_std_20)
     granule_enable_warnings(hall_flow_tests)
-    add_test(NAME "hall_flow: case file parsing and validation" COMMAND hall_flow_tests)
+    foreach(_t "case_file|case file parsing and validation"
+               "psd|size distribution: split log-normal, equal-volume classes, sampling"
+               "run_state|run state: checkpoint serialisation round trip")
+      string(REPLACE "|" ";" _t "${_t}")
+      list(GET _t 0 _file)
+      list(GET _t 1 _name)
+      add_test(NAME "hall_flow: ${_name}" COMMAND hall_flow_tests --source-file=*test_${_file}.cpp)
+      set_tests_properties("hall_flow: ${_name}" PROPERTIES FAIL_REGULAR_EXPRESSION "test cases: +0 ")
+    endforeach()
   endif()
   find_package(Python3 COMPONENTS Interpreter QUIET)
   if(Python3_FOUND)

@@ -1,7 +1,6 @@
 // SPDX-License-Identifier: MIT
 // Case-file parsing and validation of examples/hall_flow (case_file.hpp): presets, precedence,
 // and one-line errors that name the bad key.
-#define DOCTEST_CONFIG_IMPLEMENT_WITH_MAIN
 #include <doctest/doctest.h>
 
 #include <string>

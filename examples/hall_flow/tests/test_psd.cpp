@@ -1,13 +1,13 @@
 // SPDX-License-Identifier: MIT
 // Size distribution of examples/hall_flow (psd.hpp): the split log-normal passes through the
-// three volume quantiles, and the 5 equal-volume classes reproduce the table of
-// shared/anchors/README.md (d = 8.000, 14.543, 22.000, 29.485, 45.000 um; number fractions
-// 0.806361, 0.134229, 0.038773, 0.016107, 0.004531) to the 6 digits it prints.
+// three volume quantiles, and the 5 equal-volume classes reproduce the hall-small anchor's table
+// (d = 8.000, 14.543, 22.000, 29.485, 45.000 um; number fractions 0.806361, 0.134229, 0.038773,
+// 0.016107, 0.004531) to the 6 digits it prints.
 #include <doctest/doctest.h>
 
 #include <random>
 
-#include "../../examples/hall_flow/psd.hpp"
+#include "../psd.hpp"
 
 using namespace hall;
 
@@ -17,7 +17,7 @@ TEST_CASE("split log-normal passes through D10, D50, D90") {
   CHECK(p.volume_quantile(0.5) == doctest::Approx(22e-6).epsilon(1e-12));
   CHECK(p.volume_quantile(0.9) == doctest::Approx(45e-6).epsilon(1e-10));
   CHECK(p.volume_cdf(8e-6) == doctest::Approx(0.1).epsilon(1e-10));
-  // the spreads: 0.79 below the median, 0.56 above (ln units)
+  // the spreads of D10/D50/D90 = 8/22/45 um: 0.79 below the median, 0.56 above (ln units)
   CHECK(p.sigma_lo == doctest::Approx(0.7894).epsilon(1e-3));
   CHECK(p.sigma_hi == doctest::Approx(0.5589).epsilon(1e-3));
 }

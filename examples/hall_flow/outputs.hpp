@@ -1,0 +1,308 @@
+// SPDX-License-Identifier: MIT
+#pragma once
+// What a Hall run writes: the summary (summary.json, its keys built by summary_json()), the flow
+// record (flow.csv) and the end state (final_particles.csv), the ParaView files (funnel.vtp,
+// plug.vtp, vtk/particles_NNNNN.vtu and their collection particles.pvd), and the progress lines
+// on stderr.
+#include <sys/resource.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <fstream>
+#include <granule/analysis/angle_of_repose.hpp>
+#include <granule/analysis/mass_flow.hpp>
+#include <granule/granule.hpp>
+#include <granule/io/csv.hpp>
+#include <granule/io/vtk.hpp>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "analysis.hpp"
+#include "case_file.hpp"
+#include "geometry.hpp"
+#include "psd.hpp"
+#include "run_state.hpp"
+
+namespace hall {
+
+/// CPU time of this process (user + system) [s]: the cost on a shared machine.
+inline double cpu_seconds() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+         1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
+// ---- summary.json, flow.csv, final_particles.csv -------------------------------------------
+
+/// The summary of a run at simulated time t_sim after `steps` steps: results, the rules they
+/// were measured with, cost, and the inputs.
+inline nlohmann::json summary_json(const HallCase& c, const Geometry& g, const RunState& st,
+                                   const SetupFacts& f, const granule::ReposeResult& aor,
+                                   double t_sim, std::uint64_t steps, double wall_time) {
+  using nlohmann::json;
+  json j;
+  const auto steady = granule::steady_rate(st.flow, c.steady_lo, c.steady_hi);
+  const double q = steady.rate;  // kg/s
+  const double d50_sim = c.d50_m * c.particle_scale, D_sim = 2 * g.r_orifice;
+  const double rho_b =
+      c.bulk_density_kg_m3 > 0 ? c.bulk_density_kg_m3 : st.solid_fraction * c.density_kg_m3;
+  const double sg = std::sqrt(c.gravity_m_s2);
+  const double geo_sim = std::pow(D_sim - c.beverloo_k * d50_sim, 2.5);
+  const double geo_real = std::pow(c.hall_orifice_m - c.beverloo_k * c.d50_m, 2.5);
+  const double C = (q > 0 && rho_b > 0) ? q / (rho_b * sg * geo_sim) : 0.0;
+  const double q_real = C * rho_b * sg * geo_real;
+  const double hall = q_real > 0 ? c.hall_mass_g * 1e-3 / q_real : 0.0;
+  auto nul = [](double v, bool ok) { return ok ? json(v) : json(nullptr); };
+  j["particles"] = f.created;
+  j["particles_lost"] = st.lost;
+  json lost = json::array();
+  for (const auto& l : st.lost_list)
+    lost.push_back({{"id", static_cast<std::uint64_t>(l.id)},
+                    {"time_s", l.time},
+                    {"position_m", {l.position.x(), l.position.y(), l.position.z()}},
+                    {"radius_m", l.radius}});
+  j["lost_particles"] = lost;  // every particle deleted for leaving the domain
+  j["mass_flow_rate_g_s"] = nul(q * 1e3, q > 0);
+  j["hall_s_per_50g"] = nul(hall, hall > 0);
+  j["aor_deg"] = {{"min", nul(aor.min_deg, aor.valid)},
+                  {"mean", nul(aor.mean_deg, aor.valid)},
+                  {"max", nul(aor.max_deg, aor.valid)}};
+  j["plug_open_s"] = nul(st.plug_open_s, st.plug_open_s >= 0);
+  j["flow_end_s"] = nul(st.empty_s - st.plug_open_s, st.empty_s >= 0);
+  j["sim_time_s"] = t_sim;
+  j["wall_time_s"] = wall_time;
+  j["cpu_time_s"] = cpu_seconds();
+  j["steps"] = steps;
+  j["threads"] = f.threads_used;
+  j["status"] = st.stopped_early ? "stopped_at_stop_at_s" : st.clogged ? "clogged" : "complete";
+  j["clogged"] = st.clogged;
+  j["timeouts"] = {{"settle", st.settle_timeout},
+                   {"discharge", st.discharge_timeout},
+                   {"heap", st.heap_timeout}};
+  j["mass_total_kg"] = f.mass0;
+  j["mass_out_kg"] = st.counter.mass();
+  j["count_out"] = st.counter.count();
+  j["steady_flow"] = {{"rule",
+                       "least-squares slope of cumulative mass vs time over the samples between "
+                       "steady_lo and steady_hi of the total mass out"},
+                      {"t_begin_s", steady.t_begin},
+                      {"t_end_s", steady.t_end},
+                      {"samples", steady.samples},
+                      {"r2", steady.r2},
+                      {"number_rate_per_s", number_rate(st.flow, c.steady_lo, c.steady_hi)}};
+  j["beverloo"] = {{"law",
+                    "Q = C rho_b sqrt(g) (D - k d)^2.5, C fitted from the simulated Q, applied "
+                    "to the real funnel"},
+                   {"C", C},
+                   {"k", c.beverloo_k},
+                   {"D_sim_m", D_sim},
+                   {"d_sim_m", d50_sim},
+                   {"D_real_m", c.hall_orifice_m},
+                   {"d_real_m", c.d50_m},
+                   {"bulk_density_kg_m3", rho_b},
+                   {"solid_fraction_settled", st.solid_fraction},
+                   {"mass_flow_rate_real_g_s", q_real * 1e3},
+                   {"d", "d50 (volume-based)"}};
+  j["aor_detail"] = {
+      {"method",
+       "polar grid around the median (x, y); sectors x radial bins; cell height max(z + r) above "
+       "the plate; foot = first bin with median height < aor_foot_d50 d50; per-sector line fit "
+       "over [aor_fit_lo, aor_fit_hi] x foot radius"},
+      {"sectors_deg", aor.sector_deg},
+      {"foot_radius_m", aor.foot_radius},
+      {"heap_height_m", aor.height},
+      {"axis_xy_m", {aor.axis_x, aor.axis_y}},
+      {"particles", aor.particles}};
+  json psd = {
+      {"model",
+       std::string(c.psd_classes > 0 ? "split log-normal (volume), equal-volume classes"
+                                     : "split log-normal (volume), continuous sampling") +
+           (c.psd_as_number ? "; volume fractions used as number fractions (psd_as_number)"
+                            : "; converted to numbers (fraction ~ volume / d^3)")},
+      {"sigma_ln_below", std::log(c.d50_m / c.d10_m) / z90},
+      {"sigma_ln_above", std::log(c.d90_m / c.d50_m) / z90},
+      {"realised_d10_m", f.realised[0]},
+      {"realised_d50_m", f.realised[1]},
+      {"realised_d90_m", f.realised[2]},
+      {"realised_real_d10_m", f.realised[0] / c.particle_scale},
+      {"realised_real_d50_m", f.realised[1] / c.particle_scale},
+      {"realised_real_d90_m", f.realised[2] / c.particle_scale},
+      {"d_min_m", 2 * f.r_min},
+      {"d_max_m", 2 * f.r_max},
+      {"source", c.cloud_file.empty() ? "generated" : c.cloud_file}};
+  json cl = json::array();
+  for (const auto& s : f.classes)
+    cl.push_back({{"d_m", s.diameter},
+                  {"volume_fraction", s.volume_fraction},
+                  {"number_fraction", s.number_fraction}});
+  psd["classes"] = cl;
+  j["psd"] = psd;
+  j["time_step"] = {{"dt_s", f.dt},
+                    {"rayleigh_time_s", f.t_rayleigh},
+                    {"dt_over_rayleigh", f.dt / f.t_rayleigh},
+                    {"young_pa", c.young_pa},
+                    {"softened", c.young_pa < 1e11}};
+  j["geometry_derived_m"] = {
+      {"orifice_radius", g.r_orifice},  {"cone_height", g.h_cone},
+      {"cylinder_height", g.h_cyl},     {"funnel_top_z", g.z_top},
+      {"plate_z", g.z_plate},           {"count_plane_z", g.z_count},
+      {"fill_region_top_m", g.fill_hi}, {"fill_region_grown_m", std::max(0.0, f.fill_grown)}};
+  j["phase_end_s"] = {{"settle", nul(st.plug_open_s, st.plug_open_s >= 0)},
+                      {"discharge", nul(st.discharge_end_s, st.discharge_end_s >= 0)},
+                      {"end", st.end_s}};
+  j["ke_per_particle_j"] = {{"at_plug_removal", st.settle_ke_per_particle},
+                            {"at_end", st.final_ke_per_particle}};
+  j["cost_us_per_particle_step"] =
+      f.created > 0 && steps > 0
+          ? wall_time * 1e6 / (static_cast<double>(f.created) * steps)
+          : 0.0;
+  j["wall_seconds_per_simulated_second"] = t_sim > 0 ? wall_time / t_sim : 0.0;
+  j["cpu_seconds_per_simulated_second"] = t_sim > 0 ? cpu_seconds() / t_sim : 0.0;
+  j["cpu_us_per_particle_step"] =
+      f.created > 0 && steps > 0
+          ? cpu_seconds() * 1e6 / (static_cast<double>(f.created) * steps)
+          : 0.0;
+  j["inputs"] = to_json(c);
+  return j;
+}
+
+/// Writes summary.json, flow.csv (the flow record with rates between samples) and
+/// final_particles.csv (positions, radii, velocities, ids) into the directory out.
+inline void write_outputs(const std::string& out, const nlohmann::json& summary,
+                          const RunState& st, const granule::ParticleStore& ps) {
+  {
+    std::ofstream f(out + "/summary.json");
+    f << summary.dump(2) << "\n";
+    if (!f) throw granule::Error("cannot write " + out + "/summary.json");
+  }
+  {
+    granule::io::CsvWriter w(out + "/flow.csv",
+                             "time_s,mass_out_kg,count_out,mass_rate_kg_s,count_rate_per_s");
+    for (std::size_t k = 0; k < st.flow.size(); ++k) {
+      const auto& s = st.flow[k];
+      double mr = 0, nr = 0;
+      if (k > 0) {
+        const auto& p = st.flow[k - 1];
+        mr = (s.mass - p.mass) / (s.time - p.time);
+        nr = static_cast<double>(s.count - p.count) / (s.time - p.time);
+      }
+      w.row({s.time, s.mass, static_cast<double>(s.count), mr, nr});
+    }
+  }
+  {
+    granule::io::CsvWriter w(out + "/final_particles.csv", "x,y,z,radius,vx,vy,vz,id");
+    for (std::size_t i = 0; i < ps.size(); ++i) {
+      const auto xx = ps.position.get(i), v = ps.velocity.get(i);
+      w.row({xx.x(), xx.y(), xx.z(), ps.radius[i], v.x(), v.y(), v.z(),
+             static_cast<double>(ps.id[i])});
+    }
+  }
+}
+
+// ---- ParaView output -------------------------------------------------------------------------
+
+/// Binary (the default) or ASCII VTK files (case key vtk_format).
+inline granule::io::VtkEncoding vtk_encoding(const HallCase& c) {
+  return c.vtk_format == "ascii" ? granule::io::VtkEncoding::ascii
+                                 : granule::io::VtkEncoding::binary;
+}
+
+/// funnel.vtp (cone, cylinder, throat and base plate) and plug.vtp, for ParaView.
+inline void write_surfaces(const std::string& out, const Geometry& g,
+                           granule::io::VtkEncoding enc) {
+  using granule::Vec3;
+  granule::io::SurfaceMesh funnel, plug;
+  const int nth = 72;
+  funnel.add_revolved(Vec3::Zero(), Vec3::UnitZ(), g.r_orifice, 0.0, g.r_top, g.h_cone, nth,
+                      0);
+  if (g.h_cyl > 0)
+    funnel.add_revolved(Vec3::Zero(), Vec3::UnitZ(), g.r_top, g.h_cone, g.r_top, g.z_top, nth,
+                        1);
+  if (g.throat > 0)
+    funnel.add_revolved(Vec3::Zero(), Vec3::UnitZ(), g.r_orifice, g.z_exit, g.r_orifice, 0.0,
+                        nth, 2);
+  funnel.add_rectangle(0, 0, g.z_plate, g.plate_half, g.plate_half, 3);
+  plug.add_revolved(Vec3::Zero(), Vec3::UnitZ(), 0.0, g.z_exit, g.r_plug, g.z_exit, nth, 4);
+  granule::io::write_surface_vtp(out + "/funnel.vtp", funnel, enc);
+  granule::io::write_surface_vtp(out + "/plug.vtp", plug, enc);
+}
+
+/// Writes the particles as snapshot `frame` (vtk/particles_NNNNN.vtu below out); returns the
+/// file's name relative to out.
+inline std::string write_particles_frame(const std::string& out, std::uint64_t frame,
+                                         const granule::ParticleStore& ps,
+                                         granule::io::VtkEncoding enc) {
+  char name[64];
+  std::snprintf(name, sizeof name, "vtk/particles_%05llu.vtu",
+                static_cast<unsigned long long>(frame));
+  granule::io::write_particles_vtu(out + "/" + name, ps, enc);
+  return name;
+}
+
+/// particles.pvd: the ParaView collection of the snapshots in `frames`.
+inline void write_collection(const std::string& out,
+                             const std::vector<granule::io::PvdCollection::Entry>& frames) {
+  granule::io::PvdCollection pvd(out + "/particles.pvd");
+  pvd.restore(frames);
+  pvd.write();
+}
+
+// ---- progress --------------------------------------------------------------------------------
+
+/// Progress lines on stderr, one per progress_every_s of wall-clock time (and a final one), with
+/// a rough time left: the remaining simulated time guessed per phase, at the current step rate.
+class ProgressReport {
+ public:
+  void start(std::chrono::steady_clock::time_point now) { last_ = now; }
+  void print(bool final, const HallCase& c, const RunState& st, const SetupFacts& f,
+             const Geometry& g, const granule::ParticleStore& ps, double t,
+             std::uint64_t steps) {
+    const auto now = std::chrono::steady_clock::now();
+    const double since = std::chrono::duration<double>(now - last_).count();
+    if (!final && since < c.progress_every_s) return;
+    const double steps_s = static_cast<double>(steps - last_steps_) / std::max(1e-9, since);
+    last_ = now;
+    last_steps_ = steps;
+    // ETA: remaining simulated time guessed per phase, at the current rate
+    double remaining = 0;
+    const double m_left = f.mass0 - st.counter.mass();
+    const double rate_guess = st.flow.size() > 20
+                                  ? (st.flow.back().mass - st.flow[st.flow.size() - 20].mass) /
+                                        (st.flow.back().time - st.flow[st.flow.size() - 20].time)
+                                  : 0.0;
+    switch (st.phase) {
+      case Phase::settle:
+        remaining = std::max(0.0, 0.2 - t) + 0.5 + 0.15;
+        break;
+      case Phase::discharge:
+        remaining = (rate_guess > 0 ? m_left / rate_guess : 0.3) + 0.15;
+        break;
+      case Phase::heap:
+        remaining = std::max(0.0, c.heap_max_s - (t - st.discharge_end_s)) * 0.5;
+        break;
+      default:
+        break;
+    }
+    if (c.stop_at_s > 0) remaining = std::min(remaining, std::max(0.0, c.stop_at_s - t));
+    const double eta = remaining / f.dt / std::max(1.0, steps_s);
+    std::fprintf(stderr,
+                 "[%-9s] t = %.4f s  step %llu  %.0f steps/s  passed %llu/%zu  in funnel %llu  "
+                 "lost %llu  ETA ~%.0f s%s\n",
+                 phase_name(st.phase), t, static_cast<unsigned long long>(steps), steps_s,
+                 static_cast<unsigned long long>(st.counter.count()), f.created,
+                 static_cast<unsigned long long>(count_in_funnel(ps, g)),
+                 static_cast<unsigned long long>(st.lost), final ? 0.0 : eta,
+                 final ? "  (finished)" : "");
+  }
+
+ private:
+  std::chrono::steady_clock::time_point last_;
+  std::uint64_t last_steps_ = 0;
+};
+
+}  // namespace hall

@@ -1,0 +1,224 @@
+// SPDX-License-Identifier: MIT
+#pragma once
+// The state of a Hall run besides the Simulation. RunState is everything advance() changes
+// (phase, counters, flags, the flow record, the counting disc's per-particle state, the snapshot
+// list) and goes into the checkpoint's user section; SetupFacts is what setup() derives from the
+// case (sizes, time step), rebuilt by setup() on a resume and never saved.
+// One function, serialize(), lists every saved field once; it runs with StateWriter to write the
+// user section and with StateReader to read it back, so what is written and what is read are the
+// same fields in the same order.
+#include <concepts>
+#include <cstddef>
+#include <cstdint>
+#include <granule/analysis/mass_flow.hpp>
+#include <granule/granule.hpp>
+#include <granule/io/checkpoint.hpp>
+#include <granule/io/vtk.hpp>
+#include <span>
+#include <string>
+#include <type_traits>
+#include <utility>
+#include <vector>
+
+#include "psd.hpp"
+
+namespace hall {
+
+enum class Phase { settle, discharge, heap, done };
+inline const char* phase_name(Phase p) {
+  switch (p) {
+    case Phase::settle:
+      return "settle";
+    case Phase::discharge:
+      return "discharge";
+    case Phase::heap:
+      return "heap";
+    default:
+      return "done";
+  }
+}
+
+/// Everything that changes during a run besides the Simulation itself. Each field is saved in
+/// checkpoints: a new field goes into serialize() below and into tests/test_run_state.cpp.
+struct RunState {
+  Phase phase = Phase::settle;
+  std::uint64_t phase_start_step = 0;
+  double plug_open_s = -1.0;  ///< simulated time of plug removal [s]
+  std::uint64_t plug_open_step = 0;
+  double discharge_end_s = -1.0;  ///< when the discharge phase ended [s]
+  double empty_s = -1.0;          ///< first flow sample with no particle left in the funnel [s]
+  double end_s = -1.0;
+  std::uint64_t in_funnel_prev = 0;
+  std::uint64_t lost = 0;
+  std::vector<granule::LostParticle> lost_list;  ///< every deleted particle: id, time, position
+  bool clogged = false, settle_timeout = false, discharge_timeout = false, heap_timeout = false,
+       stopped_early = false;
+  double settle_ke_per_particle = 0.0, final_ke_per_particle = 0.0;
+  double solid_fraction = 0.0;
+  std::vector<granule::FlowSample> flow;
+  granule::MassFlowCounter counter;
+  std::uint64_t vtk_frames = 0;
+  double next_vtk_s = 0.0;
+  std::vector<granule::io::PvdCollection::Entry> pvd;
+};
+
+/// What setup() derives from the case and the particles; constant during a run.
+struct SetupFacts {
+  std::vector<SizeClass> classes;         ///< size classes of a generated cloud (psd_classes > 0)
+  std::vector<double> realised{0, 0, 0};  ///< volume D10, D50, D90 of the cloud [m]
+  double r_min = 0, r_max = 0;            ///< smallest and largest radius [m]
+  double dt = 0;                          ///< time step [s]
+  double t_rayleigh = 0;                  ///< Rayleigh time of the smallest particle [s]
+  double mass0 = 0;                       ///< mass of all particles created [kg]
+  double fill_grown = 0;                  ///< how far the fill region grew upwards [m]
+  std::size_t created = 0;                ///< particles created
+  int threads_used = 1;                   ///< threads of the core
+};
+
+// ---- checkpoint serialisation ----------------------------------------------------------------
+
+/// S is T or const T: one serialize() serves the writer (const) and the reader.
+template <class S, class T>
+concept MaybeConst = std::same_as<std::remove_const_t<S>, T>;
+
+/// One snapshot of the ParaView collection: time, file name, part.
+template <class Ar, MaybeConst<granule::io::PvdCollection::Entry> E>
+void serialize(Ar& ar, E& e) {
+  ar(e.time, e.file, e.part);
+}
+
+/// The counting disc's crossing state (per-particle previous heights and counted flags, mass,
+/// count, armed). The disc itself (plane, centre, radius) comes from the case and is not saved:
+/// a counter read back keeps the disc it had.
+template <class Ar, MaybeConst<granule::MassFlowCounter> C>
+void serialize(Ar& ar, C& c) {
+  std::vector<double> previous_heights = c.previous_heights();
+  std::vector<unsigned char> counted = c.counted_flags();
+  double mass = c.mass();
+  std::uint64_t count = c.count();
+  bool armed = c.armed();
+  ar(previous_heights, counted, mass, count, armed);
+  if constexpr (Ar::loading)
+    c.restore(std::move(previous_heights), std::move(counted), mass, count, armed);
+}
+
+/// Every field of RunState, once, in the order of the checkpoint's user section.
+template <class Ar, MaybeConst<RunState> S>
+void serialize(Ar& ar, S& s) {
+  ar(s.phase, s.phase_start_step, s.plug_open_s, s.plug_open_step);
+  ar(s.discharge_end_s, s.empty_s, s.end_s, s.in_funnel_prev);
+  ar(s.lost, s.lost_list);
+  ar(s.clogged, s.settle_timeout, s.discharge_timeout, s.heap_timeout, s.stopped_early);
+  ar(s.settle_ke_per_particle, s.final_ke_per_particle, s.solid_fraction);
+  ar(s.flow, s.counter);
+  ar(s.vtk_frames, s.next_vtk_s, s.pvd);
+}
+
+namespace archive {
+template <class T>
+inline constexpr bool is_vector = false;
+template <class T, class A>
+inline constexpr bool is_vector<std::vector<T, A>> = true;
+/// Stored as its bytes: standard-layout values owning no memory (numbers, enums, FlowSample,
+/// LostParticle). A type holding a string or a vector needs a serialize().
+template <class T>
+concept Plain =
+    std::is_standard_layout_v<T> && std::is_trivially_destructible_v<T> && !std::is_pointer_v<T>;
+template <class Ar, class T>
+concept HasSerialize = requires(Ar& ar, T& v) { serialize(ar, v); };
+}  // namespace archive
+
+/// Writes fields into a checkpoint's user section: bool as one byte, a string or a vector of
+/// plain values as its length and bytes, a vector of other values as its length and each
+/// element, a type with a serialize() through it, other plain values as their bytes.
+class StateWriter {
+ public:
+  static constexpr bool loading = false;
+  explicit StateWriter(granule::CheckpointWriter& w) : w_(w) {}
+  template <class... T>
+  void operator()(const T&... v) {
+    (put(v), ...);
+  }
+
+ private:
+  template <class T>
+  void put(const T& v) {
+    if constexpr (std::is_same_v<T, bool>) {
+      w_.put<std::uint8_t>(v ? 1 : 0);
+    } else if constexpr (std::is_same_v<T, std::string>) {
+      w_.put_string(v);
+    } else if constexpr (archive::is_vector<T>) {
+      using E = typename T::value_type;
+      if constexpr (archive::HasSerialize<StateWriter, const E>) {
+        w_.put<std::uint64_t>(v.size());
+        for (const E& e : v) put(e);
+      } else {
+        static_assert(archive::Plain<E>,
+                      "a vector element needs to be plain data or have a serialize()");
+        w_.put_vector(v);
+      }
+    } else if constexpr (archive::HasSerialize<StateWriter, const T>) {
+      serialize(*this, v);
+    } else {
+      static_assert(archive::Plain<T>, "a field needs to be plain data or have a serialize()");
+      w_.put(v);
+    }
+  }
+  granule::CheckpointWriter& w_;
+};
+
+/// Reads fields back in the layout StateWriter writes; throws granule::CheckpointError when the
+/// section is too short.
+class StateReader {
+ public:
+  static constexpr bool loading = true;
+  explicit StateReader(granule::CheckpointReader& r) : r_(r) {}
+  template <class... T>
+  void operator()(T&... v) {
+    (get(v), ...);
+  }
+
+ private:
+  template <class T>
+  void get(T& v) {
+    if constexpr (std::is_same_v<T, bool>) {
+      v = r_.get<std::uint8_t>() != 0;
+    } else if constexpr (std::is_same_v<T, std::string>) {
+      v = r_.get_string();
+    } else if constexpr (archive::is_vector<T>) {
+      using E = typename T::value_type;
+      if constexpr (archive::HasSerialize<StateReader, E>) {
+        const auto n = r_.get<std::uint64_t>();
+        if (n > r_.remaining()) throw granule::CheckpointError("checkpoint: bad list length");
+        v.clear();
+        v.resize(n);
+        for (E& e : v) get(e);
+      } else {
+        r_.get_vector(v);
+      }
+    } else if constexpr (archive::HasSerialize<StateReader, T>) {
+      serialize(*this, v);
+    } else {
+      r_.get(v);
+    }
+  }
+  granule::CheckpointReader& r_;
+};
+
+/// The checkpoint's user section for a run state.
+inline std::vector<std::byte> state_bytes(const RunState& s) {
+  granule::CheckpointWriter w;
+  StateWriter out(w);
+  out(s);
+  return std::move(w.bytes());
+}
+
+/// Reads a user section written by state_bytes() into s (which is left part-read if it throws).
+/// s.counter keeps its counting disc: only its crossing state is saved.
+inline void read_state(std::span<const std::byte> bytes, RunState& s) {
+  granule::CheckpointReader r(bytes);
+  StateReader in(r);
+  in(s);
+}
+
+}  // namespace hall
