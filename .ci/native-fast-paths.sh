@@ -13,4 +13,4 @@ BUILD=${GRANULE_NATIVE_BUILD_DIR:-build-native-tests}
 cmake -S . -B "$BUILD" -DCMAKE_BUILD_TYPE=Release -DGRANULE_WERROR=ON -DGRANULE_NATIVE=ON \
   -DGRANULE_BUILD_EXAMPLES=OFF -DGRANULE_BUILD_BENCH=OFF
 cmake --build "$BUILD" -j2 --target granule_unit
-"$BUILD/tests/granule_unit" --test-case='*fast rcp*,*batched*,*accumulate_batch*,*near list*,*threads*,*Morton*,*narrow*,*plane pre-test*,*checkpoint*,*fused*,*deferred*,*motion bound*,*max_squared*,*pre-test*,*set_and_drain*,*PairContactStore*,*packed kernel*,*CellGrid*,*revolved walls*'
+"$BUILD/tests/granule_unit" --test-case='*fast rcp*,*batched*,*accumulate_batch*,*near list*,*threads*,*Morton*,*narrow*,*plane pre-test*,*checkpoint*,*fused*,*deferred*,*motion bound*,*max_squared*,*pre-test*,*set_and_drain*,*PairContactStore*,*packed kernel*,*CellGrid*,*revolved walls*,*state transposes*,*kernel_in_use*,*without a batched form*'

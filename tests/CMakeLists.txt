@@ -31,7 +31,7 @@ endforeach()
 # every file includes <granule/granule.hpp> (so every header is compiled), and these exercise
 # the memory-heavy paths: stores, searches, checkpoints, meshes, STL, fast kernels, walls.
 set(GRANULE_SANITIZE_TESTS test_reliability test_checkpoint test_contact_store test_neighbour
-    test_mesh test_stl test_fast_paths test_walls test_field test_simulation_api)
+    test_mesh test_stl test_fast_paths test_walls test_field test_simulation_api test_batched_laws)
 set(_san_sources)
 foreach(t ${GRANULE_SANITIZE_TESTS})
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/unit/${t}.cpp)

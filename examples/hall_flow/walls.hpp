@@ -14,6 +14,7 @@ namespace hall {
 /// either face and on its edges.
 struct RectPlate {
   static constexpr std::string_view name = "rect_plate";
+  static constexpr bool bitwise = true;  // checkpointed as its bytes (numbers only)
   granule::Vec3 centre = granule::Vec3::Zero();  ///< [m]
   double half_x = 0.0, half_y = 0.0;             ///< [m]
   template <class F>

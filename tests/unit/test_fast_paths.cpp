@@ -80,24 +80,6 @@ TEST_CASE("Morton reordering keeps contacts, histories and forces (round-off onl
   CHECK(plain.wall_contact_count() == reordered.wall_contact_count());
 }
 
-TEST_CASE("batched kernel falls back to the scalar kernel for a law without batch form") {
-  // Hooke is opted out of the batched path (simd::batch_disabled): same results either policy.
-  using M = Contact<Hooke, Mindlin, Cdt>;
-  static_assert(!simd::SimdContactModel<M>);
-  static_assert(simd::SimdContactModel<FastModel>);
-  static_assert(simd::SimdContactModel<Contact<Hertz, NoFriction, NoRolling>>);
-  auto run = [](KernelPolicy k) {
-    Simulation<M, VelocityVerlet, VerletList<CellGrid>> sim(fast_config(1, k, 0));
-    const MaterialId m = sim.add_material({.young = 1e7, .poisson = 0.3, .density = 2500});
-    sim.set_pair(m, m, {.restitution = 0.5, .sliding = 0.3, .rolling = 0.1});
-    const ParticleId a = sim.add_particle({.position = {0, 0, 0}, .radius = 1e-3, .material = m});
-    sim.add_particle({.position = {1.9e-3, 0, 0}, .velocity = {-0.1, 0.05, 0}, .radius = 1e-3, .material = m});
-    sim.run(10);
-    return sim.force(a);
-  };
-  CHECK((run(KernelPolicy::scalar) - run(KernelPolicy::simd)).norm() == 0.0);
-}
-
 TEST_CASE("size-aware CellGrid finds exactly BruteForce's pairs (1:5.6 PSD, with skin)") {
   // Exact set equality: both apply the same test |x_i - x_j| < r_i + r_j + skin.
   FastSim sim(fast_config(1, KernelPolicy::simd, 0));
@@ -237,7 +219,7 @@ TEST_CASE("packed kernel: two batches as one Pack<2> = the two batches one by on
   // sliding, some sticking: mu 0.5 with random history), with and without commit.
   static_assert(simd::PackedContactModel<FastModel>);
   static_assert(simd::PackedContactModel<Contact<Hertz, NoFriction, NoRolling>>);
-  static_assert(!simd::PackedContactModel<Contact<Hooke, Mindlin, Cdt>>);
+  static_assert(simd::PackedContactModel<Contact<Hooke, Mindlin, Cdt>>);  // every template law
   constexpr std::size_t W = simd::width, L = 2 * W, n = 2 * L;
   std::mt19937_64 rng(17);
   std::uniform_real_distribution<double> u(-1.0, 1.0);

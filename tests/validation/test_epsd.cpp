@@ -5,10 +5,10 @@
 //  1. the formula: M += kt R*^2 w_t dt, capped at mu_r R* |F_n|, torsion removed, tau_i = -M;
 //  2. a sphere rolling on a plane decelerates as under CDT while the torque is at its cap,
 //     dv/dt = -mu_r g (r/a) / (1 + I/(m a^2)) (a = r - delta/2, the friction lever arm; r the
-//     EPSD radius against a wall), then stops and stays stopped, where CDT keeps flipping its
+//     EPSD and CDT radius against a wall), then stops and stays stopped, where CDT keeps flipping its
 //     torque and the sphere rocking;
 //  3. a small heap at rest: EPSD brings its kinetic energy below the hall-small settling
-//     criterion (1e-12 J per particle, ../shared/anchors/hall-small/README.md), CDT does not.
+//     criterion (1e-12 J per particle, the LIGGGHTS hall-small reference case), CDT does not.
 #include <granule/granule.hpp>
 
 #include <doctest/doctest.h>
@@ -96,12 +96,13 @@ TEST_CASE("Epsd: same deceleration as CDT while rolling, then stops and stays st
   const double mu_r = 0.1, g = 9.81, r = 5e-3;
   const RollResult e = roll<Epsd>(mu_r);
   const RollResult c = roll<Cdt>(mu_r);
-  // EPSD's cap uses R* = r against a wall, CDT the contact radius a: theory for each
+  // EPSD's cap and CDT's torque both use R* = r against a wall (LIGGGHTS reff = radi)
   const double theory_e = mu_r * g * (r / e.a) / (1.0 + 0.4 * r * r / (e.a * e.a));
   MESSAGE("EPSD decel ", e.decel, " (theory ", theory_e, "), CDT decel ", c.decel,
           "; |w| after stopping: EPSD ", e.w_after, " rad/s, CDT ", c.w_after, " rad/s");
   // Tolerance 0.3 %: as the CDT deceleration test (tests/validation/test_rolling_cdt.cpp), the
-  // start-up oscillations and O(dt^2); EPSD and CDT differ by delta/r ~ 1e-4 here.
+  // start-up oscillations and O(dt^2); at the cap EPSD's |F_n| and CDT's kn delta differ by the
+  // normal damping force only, which vanishes while the sphere rolls steadily.
   CHECK(e.decel == doctest::Approx(theory_e).epsilon(3e-3));
   CHECK(e.decel == doctest::Approx(c.decel).epsilon(3e-3));
   // At rest: EPSD's spring holds the sphere (its rocking decays through the tangential

@@ -84,8 +84,10 @@ TEST_CASE("Chung & Ooi test 1: elastic impact of two identical spheres matches H
     ImpactSetup s{.sphere = nm.m, .radius = 0.010, .speed = 20.0, .pair = {1.0, 0.0, 0.0}};
     const ImpactResult r = run_impact<Model>(s);
     check_against_hertz(r, s.speed);
-    // both spheres rebound with their incoming speeds; the model's m* = m/2, R* = R/2
-    CHECK(r.m_eff == doctest::Approx(0.5 * r.mass));
+    // the measured duration tells the effective mass m* = m/2 of two identical spheres apart
+    // from the particle mass m (t_c ~ m*^(2/5): 2^0.4 = 1.32, far outside the 1e-3 above)
+    const double t_full_mass = hertz_duration(r.mass, r.r_eff, r.e_eff, s.speed);
+    CHECK(std::abs(r.duration / t_full_mass - 1) > 0.2);
   }
 }
 
@@ -112,7 +114,13 @@ TEST_CASE("e = 1: total energy (kinetic + Hertz elastic) drifts less than 0.1% o
                                               .pair = {1.0, 0, 0}, .steps_per_contact = 200});
     MESSAGE("energy drift sphere-sphere ", r.energy_drift);
     CHECK(r.energy_drift < 1e-3);
-    CHECK(r.energy_drift > 0.0);  // the measurement sees the discretisation
+    // velocity Verlet's energy error is second order: halving dt divides the drift by ~4
+    // (between 3 and 5.5 allows for the sampling of the maximum; a first-order scheme gives 2)
+    const ImpactResult fine = run_impact<Model>({.sphere = glass, .radius = 0.01, .speed = 20.0,
+                                                 .pair = {1.0, 0, 0}, .steps_per_contact = 400});
+    MESSAGE("drift ratio dt / (dt/2) ", r.energy_drift / fine.energy_drift);
+    CHECK(r.energy_drift / fine.energy_drift > 3.0);
+    CHECK(r.energy_drift / fine.energy_drift < 5.5);
   }
   SUBCASE("sphere-wall") {
     const ImpactResult r = run_impact<Model>({.sphere = glass, .wall = rigid, .against_wall = true,

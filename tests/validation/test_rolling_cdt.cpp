@@ -2,14 +2,16 @@
 // Constant directional torque (CDT) rolling resistance, LIGGGHTS 3.8 src/rolling_model_cdt.h
 // (Zhou et al. 1999 Physica A 269:536; Ai et al. 2011 Powder Technol. 206:269, model A).
 //  1. A solid sphere rolling without slip on a plane under gravity, resisted by
-//     tau_r = mu_r a |F_n| (a the lever arm), decelerates uniformly. With the contact radius
-//     a = r - delta/2 both for the friction lever arm and for the CDT radius, rolling without slip
-//     at the contact point (v = a w) and I = 2/5 m r^2:
-//        m dv/dt = -F_f,  I dw/dt = a F_f - mu_r a m g   =>   dv/dt = -mu_r g / (1 + I/(m a^2))
+//     tau_r = mu_r r |F_n| (the CDT radius against a wall is the particle radius r, LIGGGHTS
+//     reff = radi), decelerates uniformly. With the friction lever arm a = r - delta/2, rolling
+//     without slip at the contact point (v = a w) and I = 2/5 m r^2:
+//        m dv/dt = -F_f,  I dw/dt = a F_f - mu_r r m g
+//        =>   dv/dt = -mu_r g (r/a) / (1 + I/(m a^2))
 //     which is 5/7 mu_r g for a = r (Ai et al. 2011 eq. 14). Started at the static Hertz overlap,
-//     so F_n = m g from the first step.
-//  2. Against a wall, the CDT radius is the particle's contact radius r - delta/2 (LIGGGHTS
-//     sidata.cri in surface_model_default.h); for a pair it is R* = r_i r_j / (r_i + r_j).
+//     so F_n = m g from the first step. A soft sphere (delta/r = 2.3 %) makes r/a - 1 = 1.2 %,
+//     six times the tolerance: a CDT radius r - delta/2 would fail it.
+//  2. Against a wall, the CDT radius is the particle radius r (LIGGGHTS 3.8
+//     src/rolling_model_cdt.h: reff = radi for a wall); for a pair it is R* = r_i r_j / (r_i + r_j).
 //     |F_n| is the elastic part kn delta_n, and the torsional (normal) component is removed.
 #include <granule/granule.hpp>
 
@@ -19,10 +21,10 @@
 
 using namespace granule;
 
-TEST_CASE("CDT: a sphere rolling on a plane decelerates at mu_r g / (1 + 2/5 r^2/a^2) = 5/7 mu_r g") {
+TEST_CASE("CDT: a sphere rolling on a plane decelerates at mu_r g (r/a) / (1 + 2/5 r^2/a^2)") {
   using Model = Contact<Hertz, Mindlin, Cdt>;
   const double g = 9.81, r = 5e-3, mu_r = 0.1, v0 = 0.5;
-  const Material mat{1e9, 0.3, 2500};
+  const Material mat{2e5, 0.3, 2500};
   Simulation<Model, VelocityVerlet, BruteForce> sim({.dt = 2e-6, .gravity = {0, 0, -g}});
   const MaterialId m = sim.add_material(mat);
   sim.set_pair(m, m, {.restitution = 0.5, .sliding = 0.5, .rolling = mu_r});
@@ -41,15 +43,15 @@ TEST_CASE("CDT: a sphere rolling on a plane decelerates at mu_r g / (1 + 2/5 r^2
   sim.run(225000);
   const double t2 = sim.time(), v2 = sim.velocity(p).x();
   const double decel = (v1 - v2) / (t2 - t1);
-  const double theory = mu_r * g / (1.0 + 0.4 * r * r / (a * a));
-  MESSAGE("CDT deceleration ", decel, " m/s^2, theory ", theory, " (5/7 mu_r g = ",
-          5.0 / 7.0 * mu_r * g, "), rel err ", decel / theory - 1, ", delta/r = ", delta / r);
+  const double theory = mu_r * g * (r / a) / (1.0 + 0.4 * r * r / (a * a));
+  const double with_arm = mu_r * g / (1.0 + 0.4 * r * r / (a * a));  // CDT radius r - delta/2
+  MESSAGE("CDT deceleration ", decel, " m/s^2, theory ", theory, " (with the radius a: ", with_arm,
+          "), rel err ", decel / theory - 1, ", delta/r = ", delta / r);
   // Tolerance 0.2%: the only departures from the uniform-deceleration solution are the small
   // elastic tangential and normal oscillations excited at the start (damped, e = 0.5) and
-  // O(dt^2) integration error; a radius r instead of r - delta/2 in the torque changes the
-  // result by delta/(2r) ~ 1e-3 only, which test 2 below resolves instead.
+  // O(dt^2) integration error; the radius r - delta/2 would be 1.2 % off.
   CHECK(decel == doctest::Approx(theory).epsilon(2e-3));
-  CHECK(decel == doctest::Approx(5.0 / 7.0 * mu_r * g).epsilon(3e-3));
+  CHECK(std::abs(decel / with_arm - 1) > 6e-3);
   // still rolling without slip: v = a w
   CHECK(sim.velocity(p).x() == doctest::Approx(a * sim.angular_velocity(p).y()).epsilon(1e-3));
   // stays on the plane, no lateral motion
@@ -57,7 +59,7 @@ TEST_CASE("CDT: a sphere rolling on a plane decelerates at mu_r g / (1 + 2/5 r^2
   CHECK(std::abs(sim.velocity(p).y()) < 1e-9);
 }
 
-TEST_CASE("CDT torque against a wall uses the contact radius r - delta/2 and kn delta") {
+TEST_CASE("CDT torque against a wall uses the particle radius r and kn delta") {
   using Model = Contact<Hertz, NoFriction, Cdt>;
   const double r = 1e-3, mu_r = 0.4;
   const Material soft{1e6, 0.3, 1000};
@@ -76,11 +78,11 @@ TEST_CASE("CDT torque against a wall uses the contact radius r - delta/2 and kn 
   // velocity Verlet evaluated the torque with w after the first half kick
   const double inertia = 0.4 * sim.mass(p) * r * r;
   const Vec3 w = sim.angular_velocity(p) - 0.5 * sim.dt() * sim.torque(p) / inertia;
-  Vec3 expect = -mu_r * (r - 0.5 * delta) * kn * delta * w.normalized();
+  Vec3 expect = -mu_r * r * kn * delta * w.normalized();
   expect.z() = 0.0;  // torsion removed (torsion_torque off)
   CHECK((sim.torque(p) - expect).norm() < 1e-10 * expect.norm());
-  // r instead of r - delta/2 would be 2% off: far outside the tolerance above
-  CHECK((sim.torque(p) - expect * r / (r - 0.5 * delta)).norm() > 1e-2 * expect.norm());
+  // r - delta/2 instead of r would be 2% off: far outside the tolerance above
+  CHECK((sim.torque(p) - expect * (r - 0.5 * delta) / r).norm() > 1e-2 * expect.norm());
 }
 
 TEST_CASE("CDT torque between two spheres uses R* and acts oppositely on the two bodies") {

@@ -6,8 +6,8 @@
 //   tau_i = -mu_r R_r (kn dn) w_rel/|w_rel|, then its normal (torsion) component removed;
 //   tau_j = -tau_i.
 // kn dn is the elastic part of the normal force (not the damped total); w_rel = w_i - w_j;
-// R_r = R* for a pair and the particle's contact radius r - dn/2 against a wall
-// (ContactGeometry::rolling_radius). tau = 0 when w_rel = 0. No history.
+// R_r = R* for a pair and the particle radius r against a wall (LIGGGHTS sets reff = radi for
+// a wall; ContactGeometry::rolling_radius). tau = 0 when w_rel = 0. No history.
 // A heap under CDT never comes exactly to rest (the torque does not vanish at w_rel -> 0);
 // EPSD-type laws with a History fit the same RollingLaw interface.
 #include <granule/contact/geometry.hpp>
@@ -29,13 +29,16 @@ struct Cdt {
   };
   Params make_params(const MaterialPair& mp) const { return {mp.pair.rolling}; }
 
+  /// One body for every number type T (contact/math.hpp): scale = mu_r kn dn R_r / |w_rel|
+  /// with 1/|w_rel| as one rsqrt of |w_rel|^2.
   template <class T>
   Vec3T<T> torque(const ContactGeometry<T>& g, const Params& p, const NormalForce<T>& fn,
                   NoHistory&) const {
-    using std::sqrt;
     const Vec3T<T>& w = g.relative_angular_velocity;
-    const T wmag = sqrt(w.squaredNorm());
-    const T scale = select(wmag > 0.0, p.rolling * fn.elastic * g.rolling_radius / wmag, T(0.0));
+    const T w2 = w.squaredNorm();
+    const auto spinning = w2 > T(0.0);
+    const T inv = rsqrt(select(spinning, w2, T(1.0)));
+    const T scale = select(spinning, p.rolling * fn.elastic * g.rolling_radius * inv, T(0.0));
     Vec3T<T> tau = scale * w;
     if (!torsion_torque) tau -= tau.dot(g.normal) * g.normal;
     return -tau;

@@ -7,6 +7,8 @@
 //   3. tr = rolling.torque(g, p.r, fn, h.r)
 //   4. force on i = fn.total n + ft;  torque_i = -arm_i n x ft + tr;  torque_j = -arm_j n x ft - tr
 // (the contact point lies at -arm_i n from i's centre and at +arm_j n from j's; j receives -force).
+// evaluate() is a template on the number type: the scalar reference (double) and the batched
+// kernel (simd::Batch, simd::Pack<N>) run this one composition.
 #include <granule/contact/geometry.hpp>
 #include <granule/contact/results.hpp>
 #include <granule/core/concepts.hpp>
@@ -52,12 +54,21 @@ struct Contact {
     typename Tangential::Params t;
     typename Rolling::Params r;
   };
-  /// Per-contact state: the laws' histories (slots of stateless laws take no space).
-  struct History {
-    [[no_unique_address]] detail::slot_t<0, history_t<Normal>> n{};
-    [[no_unique_address]] detail::slot_t<1, history_t<Tangential>> t{};
-    [[no_unique_address]] detail::slot_t<2, history_t<Rolling>> r{};
+  /// Per-contact state for number type B: the laws' states (slots of stateless laws take no
+  /// space). History = State<double> is what the contact stores keep.
+  template <class B>
+  struct State {
+    [[no_unique_address]] detail::slot_t<0, state_t<Normal, B>> n{};
+    [[no_unique_address]] detail::slot_t<1, state_t<Tangential, B>> t{};
+    [[no_unique_address]] detail::slot_t<2, state_t<Rolling, B>> r{};
   };
+  using History = State<double>;
+
+  /// The three laws accept number type B (each a template on T with a State<T> if it keeps
+  /// state): then the whole composition runs with B (simd::Batch: the batched kernel).
+  template <class B>
+  static constexpr bool laws_for = NormalLawFor<Normal, B> && TangentialLawFor<Tangential, B> &&
+                                   RollingLawFor<Rolling, B>;
 
   Params make_params(const MaterialPair& mp) const {
     return {normal.make_params(mp), tangential.make_params(mp), rolling.make_params(mp)};
@@ -68,19 +79,22 @@ struct Contact {
            std::string(Rolling::name);
   }
 
-  ContactResult<double> evaluate(const ContactGeometry<double>& g, const Params& p,
-                                 History& h) const {
-    history_t<Normal> sn{};
-    history_t<Tangential> st{};
-    history_t<Rolling> sr{};
-    NormalForce<double> fn;
+  /// The composition, once for every number type B (double: one contact; simd::Batch or
+  /// simd::Pack<N>: a batch of contacts).
+  template <class B>
+    requires laws_for<B>
+  ContactResult<B> evaluate(const ContactGeometry<B>& g, const Params& p, State<B>& h) const {
+    state_t<Normal, B> sn{};
+    state_t<Tangential, B> st{};
+    state_t<Rolling, B> sr{};
+    NormalForce<B> fn;
     if constexpr (has_history_v<Normal>)
       fn = normal.force(g, p.n, detail::slot_ref(h.n, sn));
     else
       fn = normal.force(g, p.n);
-    const TangentialForce<double> ft = tangential.force(g, p.t, fn, detail::slot_ref(h.t, st));
-    const Vec3 tr = rolling.torque(g, p.r, fn, detail::slot_ref(h.r, sr));
-    const Vec3 n_x_ft = g.normal.cross(ft.force);
+    const TangentialForce<B> ft = tangential.force(g, p.t, fn, detail::slot_ref(h.t, st));
+    const Vec3T<B> tr = rolling.torque(g, p.r, fn, detail::slot_ref(h.r, sr));
+    const Vec3T<B> n_x_ft = g.normal.cross(ft.force);
     return {fn.total * g.normal + ft.force, -g.arm_i * n_x_ft + tr, -g.arm_j * n_x_ft - tr};
   }
 };

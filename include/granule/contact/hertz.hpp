@@ -37,19 +37,23 @@ struct Hertz {
             restitution_beta(mp.pair.restitution)};
   }
 
+  /// One body for every number type T (contact/math.hpp). sqrt(St m*) is taken as
+  /// sqrt(4 G*/E*) sqrt(Sn m*) (St / Sn = 4 G*/E*): one root fewer per contact.
   template <class T>
   NormalForce<T> force(const ContactGeometry<T>& g, const Params& p) const {
-    using std::sqrt;
     constexpr double sqrt_5_6 = 0.91287092917527685576;  // sqrt(5/6)
-    const T sqrtval = sqrt(g.r_eff * g.overlap);
-    const T sn = 2.0 * p.young_eff * sqrtval;
-    const T st = 8.0 * p.shear_eff * sqrtval;
-    const T kn = (4.0 / 3.0) * p.young_eff * sqrtval;
-    const T gamma_n = -2.0 * sqrt_5_6 * p.beta * sqrt(sn * g.m_eff);
-    const T gamma_t = tangential_damping ? T(-2.0 * sqrt_5_6 * p.beta * sqrt(st * g.m_eff)) : T(0.0);
+    const T sqrtval = sqrt_nonneg(g.r_eff * g.overlap);
+    const T sn = (2.0 * p.young_eff) * sqrtval;
+    const T st = (8.0 * p.shear_eff) * sqrtval;
+    const T kn = ((4.0 / 3.0) * p.young_eff) * sqrtval;
+    const T root_sn_m = sqrt_nonneg(sn * g.m_eff);
+    const T gamma_n = (-2.0 * sqrt_5_6 * p.beta) * root_sn_m;
+    const T gamma_t = tangential_damping
+                          ? T((-2.0 * sqrt_5_6 * p.beta * std::sqrt(4.0 * p.shear_eff / p.young_eff)) * root_sn_m)
+                          : T(0.0);
     const T elastic = kn * g.overlap;
     T total = elastic - gamma_n * g.normal_velocity;
-    if (limit_force) total = select(total < 0.0, T(0.0), total);
+    if (limit_force) total = select(total < T(0.0), T(0.0), total);
     return {total, elastic, kn, st, gamma_n, gamma_t};
   }
 };

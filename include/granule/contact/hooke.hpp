@@ -36,18 +36,17 @@ struct Hooke {
     return {effective_young(mp.a, mp.b), damp};
   }
 
+  /// One body for every number type T (contact/math.hpp).
   template <class T>
   NormalForce<T> force(const ContactGeometry<T>& g, const Params& p) const {
-    using std::pow;
-    using std::sqrt;
-    const T sqrt_r = sqrt(g.r_eff);
+    const T sqrt_r = sqrt_nonneg(g.r_eff);
     const double v2 = characteristic_velocity * characteristic_velocity;
     const T kn = (16.0 / 15.0) * sqrt_r * p.young_eff *
-                 pow(15.0 * g.m_eff * v2 / (16.0 * sqrt_r * p.young_eff), 0.2);
-    const T gamma_n = sqrt(4.0 * g.m_eff * kn * p.damp);
+                 pow(15.0 * g.m_eff * v2 * rcp(16.0 * sqrt_r * p.young_eff), 0.2);
+    const T gamma_n = sqrt_nonneg(4.0 * g.m_eff * kn * p.damp);
     const T elastic = kn * g.overlap;
     T total = elastic - gamma_n * g.normal_velocity;
-    if (limit_force) total = select(total < 0.0, T(0.0), total);
+    if (limit_force) total = select(total < T(0.0), T(0.0), total);
     return {total, elastic, kn, kn, gamma_n, tangential_damping ? gamma_n : T(0.0)};
   }
 };

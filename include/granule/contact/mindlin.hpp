@@ -3,7 +3,8 @@
 // Mindlin: incremental tangential spring with Coulomb limit, exactly as LIGGGHTS 3.8
 // `tangential history` (src/tangential_model_history.h). Per contact, with v_t the relative
 // tangential velocity at the contact point (rolling included) and kt, gamma_t from the normal law:
-//   s += v_t dt;  s -= (s.n) n            (projected into the current tangent plane)
+//   s += v_t dt;  s -= (s.n) n            (projected into the current tangent plane; neither in
+//                                          the set-up force pass, where LIGGGHTS' shearupdate = 0)
 //   F_s = -kt s
 //   if |F_s| > mu_s |F_n|  (F_n the total damped normal force):
 //        F_t = F_s mu_s |F_n| / |F_s|,  s = -F_t / kt      (sliding, no damping)
@@ -28,26 +29,31 @@ struct Mindlin {
   struct Params {
     double sliding;  ///< mu_s [-]
   };
-  struct History {
-    Vec3 displacement = Vec3::Zero();  ///< s [m]
+  /// Per-contact state, a template on the number type (the batched kernel runs State<Batch>).
+  template <class T>
+  struct State {
+    Vec3T<T> displacement = Vec3T<T>::Zero();  ///< s [m]
   };
+  using History = State<double>;
   Params make_params(const MaterialPair& mp) const { return {mp.pair.sliding}; }
 
+  /// One body for every number type T (contact/math.hpp). |F_shear| > F_friction is compared
+  /// as squares, and F_friction / |F_shear| is one rsqrt of (kt |s|)^2: one dependent root and
+  /// division fewer than sqrt, then divide.
   template <class T>
   TangentialForce<T> force(const ContactGeometry<T>& g, const Params& p, const NormalForce<T>& fn,
-                           History& h) const {
-    using std::abs;
-    using std::sqrt;
+                           State<T>& h) const {
     Vec3T<T>& s = h.displacement;
-    s += g.tangential_velocity * g.dt;
-    s -= s.dot(g.normal) * g.normal;
-    const T shear_mag = sqrt(s.squaredNorm());
-    const T f_shear = fn.kt * shear_mag;
+    if (g.update_history) {  // not in the set-up pass (LIGGGHTS shearupdate = 0)
+      s += g.tangential_velocity * g.dt;
+      s -= s.dot(g.normal) * g.normal;
+    }
+    const T f_shear2 = (fn.kt * fn.kt) * s.squaredNorm();
     const T f_friction = p.sliding * abs(fn.total);
     const Vec3T<T> spring = -fn.kt * s;
     // Branch-free in T: sliding scales spring and history by the same ratio, sticking adds damping.
-    const auto sliding = f_shear > f_friction;  // implies |s| > 0, so the division is safe
-    const T ratio = select(sliding, f_friction / f_shear, T(1.0));
+    const auto sliding = f_shear2 > f_friction * f_friction;  // then f_shear2 > 0
+    const T ratio = select(sliding, f_friction * rsqrt(select(sliding, f_shear2, T(1.0))), T(1.0));
     const T damping = select(sliding, T(0.0), fn.gamma_t);
     s *= ratio;  // sliding: s = -F_t / kt
     return {ratio * spring - damping * g.tangential_velocity};

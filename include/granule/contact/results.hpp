@@ -54,4 +54,33 @@ using history_t = typename detail::history_of<L>::type;
 template <class L>
 inline constexpr bool has_history_v = !std::is_same_v<history_t<L>, NoHistory>;
 
+/// A law whose per-contact state is a template on the number type: `template <class T> struct
+/// State` with `using History = State<double>` (the stored form), so that the batched kernel can
+/// hold the state of simd::width contacts as State<simd::Batch>.
+template <class L>
+concept HasStateTemplate = requires { typename L::template State<double>; } &&
+                           std::is_same_v<typename L::template State<double>, history_t<L>>;
+
+namespace detail {
+/// Stand-in of a law state that has no form for the number type T (a History that is not a
+/// State<T> template): a model holding one cannot run batched.
+template <class L>
+struct NoBatchedState {};
+template <class L, class T>
+struct state_of {
+  using type = std::conditional_t<!has_history_v<L>, NoHistory,
+                                  std::conditional_t<std::is_same_v<T, double>, history_t<L>, NoBatchedState<L>>>;
+};
+template <class L, class T>
+  requires HasStateTemplate<L>
+struct state_of<L, T> {
+  using type = typename L::template State<T>;
+};
+}  // namespace detail
+
+/// The law's per-contact state for number type T: L::State<T>, NoHistory for a stateless law,
+/// L::History for T = double when the law's History is not a template.
+template <class L, class T>
+using state_t = typename detail::state_of<L, T>::type;
+
 }  // namespace granule

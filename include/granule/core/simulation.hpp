@@ -22,7 +22,8 @@
 #include <granule/core/timestep.hpp>
 #include <granule/core/types.hpp>
 #include <granule/geometry/wall_set.hpp>
-#include <granule/integrate/fused_drift.hpp>
+#include <granule/core/fused_drift.hpp>
+#include <granule/geometry/revolved_segment.hpp>
 #include <granule/neighbour/spatial_order.hpp>
 #include <granule/parallel/omp.hpp>
 #include <granule/simd/kernel_policy.hpp>
@@ -87,6 +88,9 @@ struct Config {
   /// Accumulate the wall-clock time of each phase of the steps (Simulation::phase_times; for
   /// profiling: two clock reads per phase and thread, nothing when off).
   bool phase_timing = false;
+  /// Print a warning (stderr, once) when kernel = simd is asked for a model the batched kernel
+  /// cannot run (it then runs the scalar kernel; Simulation::kernel_in_use says which runs).
+  bool kernel_warning = true;
 };
 
 /// Wall-clock seconds spent in each phase of the steps since the last reset, with
@@ -157,6 +161,9 @@ class Simulation {
     nthreads_ = parallel::resolve_threads(cfg_.threads);
     share_threads();
     set_dt(cfg_.dt);
+    if (cfg_.kernel == KernelPolicy::simd && !batched && cfg_.kernel_warning)
+      std::fprintf(stderr, "granule: warning: Config::kernel = simd, but the model runs the scalar kernel: %s\n",
+                   batched_model_reason<Model>().c_str());
     if (!cfg_.gravity.allFinite())
       throw InputError("gravity", detail::to_text(cfg_.gravity.transpose()), "must be finite");
   }
@@ -199,7 +206,7 @@ class Simulation {
     if (!domain_.contains(s.position))
       throw InputError("position", to_text(s.position.transpose()), "outside the simulation domain");
     walls_.for_each([&](const auto& wall, WallId w, std::uint32_t, bool enabled) {
-      if constexpr (requires { wall.signed_distance(s.position); })
+      if constexpr (SidedWall<std::remove_cvref_t<decltype(wall)>>)
         if (enabled && wall.signed_distance(s.position) < 0.0)
           throw InputError("position", to_text(s.position.transpose()),
                            "particle centre behind wall " + std::to_string(to_underlying(w)));
@@ -332,6 +339,11 @@ class Simulation {
   }
   /// Threads actually used (1 without OpenMP).
   int threads() const { return nthreads_; }
+  /// The pair and wall kernel that runs: KernelPolicy::simd when Config::kernel asks for it and
+  /// the model is a BatchedContactModel (batched_model_reason<Model>() says why not), else scalar.
+  KernelPolicy kernel_in_use() const {
+    return batched && cfg_.kernel == KernelPolicy::simd ? KernelPolicy::simd : KernelPolicy::scalar;
+  }
 
   Vec3 position(ParticleId p) const { return ps_.position.get(index(p)); }
   Vec3 velocity(ParticleId p) const { return ps_.velocity.get(index(p)); }
@@ -424,7 +436,9 @@ class Simulation {
     return t;
   }
   /// Shortest Hertzian contact duration at impact speed v_max [s]: every particle against an
-  /// identical one and against every wall material.
+  /// identical one (m* = m/2, R* = r/2) and against every wall material (m*, R* of the
+  /// particle), Johnson's duration (core/timestep.hpp). LIGGGHTS' check/timestep/gran reports
+  /// 1.32x this for identical spheres at the same speed (it puts the full mass for m*).
   double hertz_time(double v_max) const {
     double t = std::numeric_limits<double>::infinity();
     for (std::size_t i = 0; i < ps_.size(); ++i) {
@@ -472,7 +486,7 @@ class Simulation {
       const double d = drift_bound(extent_.data(), nthreads_);
       moved_ += d;
       near_moved_ += d;
-    } else if constexpr (requires(double* k) { integ_.before_force_packed(ps_, dt, k); }) {
+    } else if constexpr (PackedDriftIntegrator<Integ>) {
       // the drift writes the pair kernels' records in the same pass (unless a reorder follows)
       if (kin_.size() < ps_.size() * simd::kin_stride) kin_.resize(ps_.size() * simd::kin_stride);
       integrate([&] { integ_.before_force_packed(ps_, dt, kin_.data()); });
@@ -484,7 +498,7 @@ class Simulation {
     }
     // walls with a prescribed motion (moving meshes) move with the particles' drift, so the
     // forces below see both at t + dt
-    if constexpr (requires { walls_.advance(dt); }) walls_.advance(dt);
+    walls_.advance(dt);  // the MovingWall types of the set
     if (timing) clk = lap(phase_.integrate, clk);
     if (reorder_due()) reorder();
     if (update_search()) {
@@ -516,7 +530,7 @@ class Simulation {
 
   /// The search's update, given the drift's displacement bound when the search takes one.
   bool update_search() {
-    if constexpr (requires(double& m) { search_.update(ps_, m); })
+    if constexpr (BoundedDisplacementSearch<Search>)
       return search_.update(ps_, moved_);
     else
       return search_.update(ps_);
@@ -542,7 +556,7 @@ class Simulation {
   /// outside the integrator without invalidate() break it (contacts could then be missed
   /// silently): a clear error instead.
   void check_motion_bound() const {
-    if constexpr (requires { search_.max_displacement2(ps_); }) {
+    if constexpr (DisplacementMeasuringSearch<Search>) {
       if (!std::isfinite(moved_)) return;
       const double d2 = search_.max_displacement2(ps_);
       const double limit = moved_ * (1.0 + 1e-6);
@@ -617,7 +631,7 @@ class Simulation {
   /// worksharing loops (Integ::parallel_loops), else on the calling thread.
   template <class F>
   void integrate(F&& phase) {
-    if constexpr (requires { requires Integ::parallel_loops; }) {
+    if constexpr (ParallelIntegrator<Integ>) {
       if (nthreads_ > 1) {
         parallel::run(nthreads_, [&](int, int) { phase(); });
         return;
@@ -628,7 +642,7 @@ class Simulation {
 
   /// A search with a thread count of its own (VerletList's displacement check) uses ours.
   void share_threads() {
-    if constexpr (requires { search_.threads = 1; }) search_.threads = nthreads_;
+    if constexpr (ThreadedSearch<Search>) search_.threads = nthreads_;
   }
 
   /// A reorder is due when the list is about to be rebuilt for the reorder_interval-th time
@@ -637,10 +651,11 @@ class Simulation {
   /// reorder_interval steps.
   bool reorder_due() const {
     if (cfg_.reorder_interval == 0 || ps_.size() < cfg_.reorder_min_particles) return false;
-    if constexpr (requires { search_.needs_rebuild(ps_, moved_); search_.builds(); }) {
-      return (search_.builds() + 1) % cfg_.reorder_interval == 0 && search_.needs_rebuild(ps_, moved_);
-    } else if constexpr (requires { search_.needs_rebuild(ps_); search_.builds(); }) {
-      return (search_.builds() + 1) % cfg_.reorder_interval == 0 && search_.needs_rebuild(ps_);
+    if constexpr (RebuildCountingSearch<Search>) {
+      if constexpr (requires { search_.needs_rebuild(ps_, moved_); })
+        return (search_.builds() + 1) % cfg_.reorder_interval == 0 && search_.needs_rebuild(ps_, moved_);
+      else
+        return (search_.builds() + 1) % cfg_.reorder_interval == 0 && search_.needs_rebuild(ps_);
     } else {
       return (steps_ + 1) % cfg_.reorder_interval == 0;
     }
@@ -770,7 +785,7 @@ class Simulation {
     chunk_bounds_[0] = 0;
     for (std::size_t t = 1; t <= team; ++t)
       chunk_bounds_[t] = parallel::split(m, static_cast<int>(t) - 1, nt).end;
-    if constexpr (requires { search_.reference_positions(); }) {
+    if constexpr (ReferencePositionSearch<Search>) {
       const std::span<const double> x0 = search_.reference_positions();
       const std::size_t n = ps_.size();
       if (team < 2 || x0.size() != 3 * n) return;
@@ -798,7 +813,7 @@ class Simulation {
   /// closed the margin: each of the two particles moved less than half of it).
   void update_near_state(std::size_t n) {
     double margin = 0.0;
-    if constexpr (requires { static_cast<double>(search_.skin); })
+    if constexpr (SkinnedSearch<Search>)
       margin = cfg_.near_fraction > 0.0 ? cfg_.near_fraction * search_.skin : 0.0;
     if (!(margin > 0.0 && std::isfinite(margin))) {
       near_margin_ = 0.0;
@@ -990,12 +1005,14 @@ class Simulation {
         ps_.position.get(i), ps_.position.get(j), ps_.velocity.get(i), ps_.velocity.get(j),
         ps_.angular_velocity.get(i), ps_.angular_velocity.get(j), r[i], r[j], m[i], m[j], cfg_.dt);
     const Params& p = params_(mat[i], mat[j]);
+    ContactGeometry<double> gs = g;
+    gs.update_history = Commit;  // the set-up pass: LIGGGHTS shearupdate = 0
     ContactResult<double> res;
     if constexpr (Commit) {
-      res = model_.evaluate(g, p, pair_hist_.touch(k));
+      res = model_.evaluate(gs, p, pair_hist_.touch(k));
     } else {
       History h = pair_hist_.active(k) ? pair_hist_.history(k) : History{};
-      res = model_.evaluate(g, p, h);
+      res = model_.evaluate(gs, p, h);
     }
     accumulate(acc, i, j, res.force.data(), res.torque_i.data(), res.torque_j.data());
   }
@@ -1234,7 +1251,7 @@ class Simulation {
     PlaneTest planes[8];
     int nplanes = 0;
     walls_.for_each_enabled([&](const auto& wall, std::uint32_t, std::uint32_t) {
-      if constexpr (std::is_same_v<std::remove_cvref_t<decltype(wall)>, Plane>)
+      if constexpr (PlanarWall<std::remove_cvref_t<decltype(wall)>>)
         if (nplanes < 8) planes[nplanes++] = {wall.point, wall.normal};
     });
     const bool listed = plane_pretest_step<Commit>(sc, planes, nplanes, range.begin, range.end);
@@ -1257,7 +1274,7 @@ class Simulation {
           const WallHit hit{static_cast<Index>(i), wall_hist_.find_index(t, slot, static_cast<Index>(i), c.key),
                             c.normal, c.overlap, c.velocity};
           if (!batched) {
-            wall_scalar(t, hit, wmat);
+            wall_scalar<Commit>(t, hit, wmat);
             return;
           }
           if (hits == sc.wall_hits.size()) sc.wall_hits.emplace_back();
@@ -1281,7 +1298,7 @@ class Simulation {
       };
       bool tested = false, plane_hits = false;
       using WallType = std::remove_cvref_t<decltype(wall)>;
-      if constexpr (std::is_same_v<WallType, Plane>) {
+      if constexpr (PlanarWall<WallType>) {
         const int p = plane_no++;
         if (p < 8) {
           tested = true;
@@ -1307,7 +1324,7 @@ class Simulation {
           if (plane_hits) each(plane_visit);
           else each(visit);
         }
-      } else if constexpr (requires { wall.meridian_segment(); }) {
+      } else if constexpr (RevolvedWall<WallType>) {
         tested = true;  // disks, cylinders, cone frusta
         const int q = rev_no++;
         if (q < 8 && rev_listed) {  // the wall's listed particles (increasing index, as flagged)
@@ -1322,7 +1339,7 @@ class Simulation {
         for (std::size_t i = range.begin; i < range.end; ++i) visit(i);
       }
       if constexpr (simd::SimdContactModel<Model>) {
-        if constexpr (std::is_same_v<WallType, Plane>)
+        if constexpr (PlanarWall<WallType>)
           if (plane_hits) {
             if (hits > 0) plane_batches<Commit>(t, sc, hits, wmat, wall.normal);
             return;
@@ -1334,10 +1351,12 @@ class Simulation {
   }
 
   /// The scalar reference kernel for one sphere-wall contact of thread t (wall material wmat).
+  template <bool Commit>
   void wall_scalar(int t, const WallHit& c, std::uint32_t wmat) {
-    const ContactGeometry<double> g =
+    ContactGeometry<double> g =
         wall_geometry(c.normal, c.overlap, ps_.velocity.get(c.i), ps_.angular_velocity.get(c.i),
                       c.velocity, ps_.radius[c.i], ps_.mass[c.i], cfg_.dt);
+    g.update_history = Commit;  // the set-up pass: LIGGGHTS shearupdate = 0
     const ContactResult<double> res =
         model_.evaluate(g, params_(ps_.material[c.i], wmat), wall_hist_.pending(t, c.hist));
     ps_.force.add(c.i, res.force);
@@ -1407,7 +1426,7 @@ class Simulation {
       bool uniform = true;
       for (std::size_t l = 0; l < count; ++l) uniform = uniform && mat[hit[l].i] == mat[hit[0].i];
       if (!uniform) {
-        for (std::size_t l = 0; l < count; ++l) wall_scalar(t, as_wall_hit(hit[l]), wmat);
+        for (std::size_t l = 0; l < count; ++l) wall_scalar<Commit>(t, as_wall_hit(hit[l]), wmat);
         continue;
       }
       for (std::size_t l = 0; l < W; ++l) {
@@ -1431,6 +1450,7 @@ class Simulation {
     }
   }
 
+  static constexpr bool batched = BatchedContactModel<Model>;
   Config cfg_;
   Model model_;
   Integ integ_;
@@ -1462,7 +1482,7 @@ class Simulation {
   bool kin_packed_ = false;     // kin_ holds the current state (written by the integrator's drift)
   // Integ has before_force_fused (integrate/fused_drift.hpp)
   static constexpr bool has_fused_drift =
-      requires(Integ& g, ParticleStore& p, const FusedDrift& f) { g.before_force_fused(p, 1.0, f); };
+      FusedDriftIntegrator<Integ>;
   static constexpr double unbounded = std::numeric_limits<double>::infinity();
   bool kick_deferred_ = false;   // the last step's after_force is left to the next fused pass
   double moved_ = unbounded;     // bound of any particle's displacement since the last list build [m]

@@ -1,10 +1,15 @@
 // SPDX-License-Identifier: MIT
 #pragma once
-// Time-step limits of a DEM run, as LIGGGHTS `fix check/timestep/gran` computes them.
+// Time-step limits of a DEM run.
 //   Rayleigh time  t_R = pi r sqrt(rho / G) / (0.1631 nu + 0.8766),   G = E / (2 (1 + nu))
-//     (Li, Xu, Thornton 2005 Powder Technol. 160:219; the smallest over particles)
-//   Hertz time     t_H = 2.87 (m*^2 / (R* E*^2 v_max))^(1/5)
-//     (duration of a Hertzian impact at v_max: Johnson 1985, eq. 11.24)
+//     (Li, Xu, Thornton 2005 Powder Technol. 160:219; the smallest over particles), as LIGGGHTS
+//     `fix check/timestep/gran` computes it.
+//   Hertz time     t_H = 2.87 (m*^2 / (R* E*^2 v))^(1/5)
+//     the duration of a Hertzian impact at relative speed v (Johnson 1985, eq. 11.24) with the
+//     pair's own m*, R*, E*. This is NOT LIGGGHTS' value: `fix check/timestep/gran` puts the
+//     full particle mass m for m* (with R* = r/2, particle-particle E* only, and
+//     v = max(2 v_max, v_max + v_mesh)), which makes its time 4^(1/5) = 1.32 times Johnson's
+//     duration of two identical spheres at the same v (Johnson's is 0.76x LIGGGHTS').
 #include <granule/contact/mixing.hpp>
 #include <granule/core/materials.hpp>
 

@@ -13,6 +13,7 @@ namespace granule {
 
 struct Cylinder {
   static constexpr std::string_view name = "cylinder";
+  static constexpr bool bitwise = true;  ///< checkpointed as its bytes (numbers only)
   Vec3 base = Vec3::Zero();   ///< point on the axis at the lower end [m]
   Vec3 axis = Vec3::UnitZ();  ///< unit axis (normalised on add)
   double radius = 0.0;        ///< [m]

@@ -12,6 +12,7 @@ namespace granule {
 
 struct Disk {
   static constexpr std::string_view name = "disk";
+  static constexpr bool bitwise = true;  ///< checkpointed as its bytes (numbers only)
   Vec3 centre = Vec3::Zero();   ///< [m]
   Vec3 normal = Vec3::UnitZ();  ///< unit normal (normalised on add)
   double radius = 0.0;          ///< [m]

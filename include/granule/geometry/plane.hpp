@@ -11,6 +11,11 @@ namespace granule {
 
 struct Plane {
   static constexpr std::string_view name = "plane";
+  /// PlanarWall: contacts are exactly those of the half-space of `point` and `normal`, with the
+  /// plane's normal, zero wall velocity and overlap r - signed_distance (the pre-test and the
+  /// batched plane kernel rely on it).
+  static constexpr bool planar = true;
+  static constexpr bool bitwise = true;  ///< checkpointed as its bytes (numbers only)
   Vec3 point = Vec3::Zero();    ///< any point of the plane [m]
   Vec3 normal = Vec3::UnitZ();  ///< unit normal towards the particles' side (normalised on add)
 

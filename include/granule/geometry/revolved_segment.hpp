@@ -10,6 +10,7 @@
 #include <granule/geometry/wall_contact.hpp>
 
 #include <algorithm>
+#include <concepts>
 #include <cmath>
 #include <optional>
 
@@ -70,3 +71,15 @@ inline std::optional<WallContact> revolved_segment_contact(const MeridianSegment
 }
 
 }  // namespace granule::detail
+
+namespace granule {
+
+/// A thin wall of revolution described by one meridian segment (disks, cylinders, cone
+/// frusta): the particles that may touch it are found by a vectorised pre-test of the distance
+/// to the segment, listed at near-list builds and reused while the segment stays the same.
+template <class W>
+concept RevolvedWall = requires(const W& w) {
+  { w.meridian_segment() } -> std::same_as<detail::MeridianSegment>;
+};
+
+}  // namespace granule

@@ -31,6 +31,29 @@ concept Wall = std::copyable<W> && requires(const W& w, const Vec3& centre, doub
   w.for_each_contact(centre, radius, sink);
 };
 
+// ---- optional wall capabilities -------------------------------------------------------------
+/// A wall with a prescribed motion (`advance(double dt)`): Simulation::step moves it once per
+/// step, with the particles' drift, so the forces see both at t + dt.
+template <class W>
+concept MovingWall = requires(W& w, double dt) { w.advance(dt); };
+
+/// A wall with an inside and an outside (`signed_distance(x)` < 0 behind it): add_particle
+/// refuses a centre behind an enabled one.
+template <class W>
+concept SidedWall = requires(const W& w, const Vec3& x) {
+  { w.signed_distance(x) } -> std::convertible_to<double>;
+};
+
+/// A half-space wall (`Vec3 point, normal`): its contacts are found by a vectorised pre-test of
+/// the signed distances of all particles at once (the first eight such walls), and its
+/// contacts are batched with the normal broadcast and zero wall velocity.
+template <class W>
+concept PlanarWall = requires(const W& w) {
+  { w.point } -> std::convertible_to<Vec3>;
+  { w.normal } -> std::convertible_to<Vec3>;
+  requires W::planar;
+};
+
 template <class W>
 constexpr bool check_wall() {
   static_assert(std::copyable<W>, "a Wall must be copyable");

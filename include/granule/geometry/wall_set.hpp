@@ -114,7 +114,7 @@ class WallSet {
 
   template <class W>
   void advance_type(double dt) {
-    if constexpr (requires(W& w) { w.advance(dt); })
+    if constexpr (MovingWall<W>)
       for (auto& e : std::get<std::vector<Entry<W>>>(walls_)) e.wall.advance(dt);
   }
 

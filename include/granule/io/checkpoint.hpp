@@ -60,6 +60,22 @@ inline std::uint64_t fnv1a64(std::span<const std::byte> bytes, std::uint64_t h =
 template <class T>
 concept Bitwise = std::is_standard_layout_v<T> && !std::is_pointer_v<T>;
 
+/// A type whose bytes are its whole value: trivially copyable, or declared so (`static constexpr
+/// bool bitwise = true`: only numbers and fixed-size Eigen vectors, which are not trivially
+/// copyable in Eigen 3.4). A std::vector or a pointer member makes neither true.
+template <class T>
+concept StorableBytes = Bitwise<T> && (std::is_trivially_copyable_v<T> || requires { requires T::bitwise; });
+
+/// A contact model's History is stored bytewise when it is trivially copyable or a State<double>
+/// of numbers (BatchedContactModel's layout check, core/concepts.hpp).
+template <class M>
+constexpr bool history_storable() {
+  using H = typename M::History;
+  if constexpr (std::is_trivially_copyable_v<H>) return true;
+  else if constexpr (requires { typename M::template State<double>; }) return state_is_numbers<M>();
+  else return false;
+}
+
 /// Appends values to a byte buffer.
 class ByteWriter {
  public:
@@ -175,6 +191,11 @@ void read_field(ByteReader& r, Field1<T>& f) {
 struct SimulationAccess {
   template <class Sim>
   static void write(ByteWriter& w, Sim& s) {
+    static_assert(history_storable<typename Sim::model_type>(),
+                  "a checkpoint stores contact histories bytewise: the model's History must be "
+                  "trivially copyable or a `template <class T> struct State` of numbers of T (T, Vec3T<T>) "
+                  "with History = State<double>; one holding heap data (std::vector, pointers) cannot be "
+                  "checkpointed");
     w.put(s.time_);
     w.put(s.time_offset_);
     w.put(s.steps_);
@@ -322,16 +343,20 @@ struct SimulationAccess {
   }
   template <class W>
   static void write_wall(ByteWriter& w, const W& wall) {
-    if constexpr (requires { wall.write_state(w); })
+    static_assert(CheckpointablePolicy<W, ByteWriter, ByteReader> || StorableBytes<W>,
+                  "a wall type is checkpointed bytewise only when it is trivially copyable or declares "
+                  "`static constexpr bool bitwise = true` (it holds only numbers and fixed-size Eigen "
+                  "vectors); a wall with heap data (std::vector, pointers) provides write_state/read_state");
+    if constexpr (CheckpointablePolicy<W, ByteWriter, ByteReader>)
       wall.write_state(w);
-    else if constexpr (Bitwise<W>)
+    else
       w.put(wall);
   }
   template <class W>
   static void read_wall(ByteReader& r, W& wall) {
-    if constexpr (requires { wall.read_state(r); })
+    if constexpr (CheckpointablePolicy<W, ByteWriter, ByteReader>)
       wall.read_state(r);
-    else if constexpr (Bitwise<W>)
+    else
       r.get(wall);
   }
 };

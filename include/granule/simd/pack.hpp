@@ -9,8 +9,10 @@
 // stream and the core runs them at once (software pipelining by construction; see
 // Simulation::pair_batches and bench/README.md for the measurement).
 //
-// Each lane sees exactly the operations it would see in a single Batch, in the same order, so a
-// Pack evaluation gives the same bits as its N batches evaluated one by one. Eigen sees a Pack as
+// Each lane sees the operations it would see in a single Batch, in the same order, so a Pack
+// evaluation gives its N batches' results to round-off: the same bits unless the compiler
+// contracts a multiply and an add into one FMA in one instruction stream and not in the other
+// (it does not for the stock Hertz + Mindlin + Cdt, where the bits are tested equal). Eigen sees a Pack as
 // a real scalar (as batch.hpp does for Batch), so Vec3T<Pack<N>> works in the laws' algebra.
 #include <granule/simd/batch.hpp>
 #include <granule/simd/fast_math.hpp>
@@ -44,6 +46,10 @@ struct Pack {
     for (std::size_t q = 0; q < N; ++q) v[q] *= o.v[q];
     return *this;
   }
+  Pack& operator/=(const Pack& o) {
+    for (std::size_t q = 0; q < N; ++q) v[q] /= o.v[q];
+    return *this;
+  }
 };
 
 /// Applies f batch by batch: r.v[q] = f(a.v[q], ...).
@@ -70,6 +76,7 @@ inline Pack<N> pack_map(F&& f, const P&... a) {
 GRANULE_PACK_BINARY(+)
 GRANULE_PACK_BINARY(-)
 GRANULE_PACK_BINARY(*)
+GRANULE_PACK_BINARY(/)
 #undef GRANULE_PACK_BINARY
 
 template <std::size_t N>
@@ -83,10 +90,41 @@ inline Pack<N> operator-(const Pack<N>& a) {
     PackBool<N> r;                                                        \
     for (std::size_t q = 0; q < N; ++q) r.v[q] = a.v[q] op b.v[q];        \
     return r;                                                             \
+  }                                                                       \
+  template <std::size_t N>                                                \
+  inline PackBool<N> operator op(const Pack<N>& a, double b) {            \
+    return a op Pack<N>(b);                                               \
+  }                                                                       \
+  template <std::size_t N>                                                \
+  inline PackBool<N> operator op(double a, const Pack<N>& b) {            \
+    return Pack<N>(a) op b;                                               \
   }
 GRANULE_PACK_COMPARE(<)
 GRANULE_PACK_COMPARE(>)
+GRANULE_PACK_COMPARE(<=)
+GRANULE_PACK_COMPARE(>=)
+GRANULE_PACK_COMPARE(==)
+GRANULE_PACK_COMPARE(!=)
 #undef GRANULE_PACK_COMPARE
+
+#define GRANULE_PACK_LOGIC(op)                                                  \
+  template <std::size_t N>                                                      \
+  inline PackBool<N> operator op(const PackBool<N>& a, const PackBool<N>& b) {  \
+    PackBool<N> r;                                                              \
+    for (std::size_t q = 0; q < N; ++q) r.v[q] = a.v[q] op b.v[q];              \
+    return r;                                                                   \
+  }
+GRANULE_PACK_LOGIC(&&)
+GRANULE_PACK_LOGIC(||)
+GRANULE_PACK_LOGIC(&)
+GRANULE_PACK_LOGIC(|)
+#undef GRANULE_PACK_LOGIC
+template <std::size_t N>
+inline PackBool<N> operator!(const PackBool<N>& a) {
+  PackBool<N> r;
+  for (std::size_t q = 0; q < N; ++q) r.v[q] = !a.v[q];
+  return r;
+}
 
 template <std::size_t N>
 inline Pack<N> select(const PackBool<N>& c, const Pack<N>& a, const Pack<N>& b) {
@@ -109,6 +147,30 @@ inline Pack<N> rcp(const Pack<N>& a) {
 template <std::size_t N>
 inline Pack<N> sqrt_nonneg(const Pack<N>& a) {
   return pack_map<N>([](const Batch& x) { return sqrt_nonneg(x); }, a);
+}
+template <std::size_t N>
+inline Pack<N> sqrt(const Pack<N>& a) {
+  return pack_map<N>([](const Batch& x) { return xsimd::sqrt(x); }, a);
+}
+template <std::size_t N>
+inline Pack<N> min(const Pack<N>& a, const Pack<N>& b) {
+  return pack_map<N>([](const Batch& x, const Batch& y) { return xsimd::min(x, y); }, a, b);
+}
+template <std::size_t N>
+inline Pack<N> max(const Pack<N>& a, const Pack<N>& b) {
+  return pack_map<N>([](const Batch& x, const Batch& y) { return xsimd::max(x, y); }, a, b);
+}
+template <std::size_t N>
+inline Pack<N> pow(const Pack<N>& a, double e) {
+  return pack_map<N>([e](const Batch& x) { return xsimd::pow(x, Batch(e)); }, a);
+}
+template <std::size_t N>
+inline Pack<N> exp(const Pack<N>& a) {
+  return pack_map<N>([](const Batch& x) { return xsimd::exp(x); }, a);
+}
+template <std::size_t N>
+inline Pack<N> log(const Pack<N>& a) {
+  return pack_map<N>([](const Batch& x) { return xsimd::log(x); }, a);
 }
 
 /// Batch q of a value: the value itself for a Batch, its q-th batch for a Pack.

@@ -1,34 +1,31 @@
 // SPDX-License-Identifier: MIT
 #pragma once
-// Batched evaluation of Contact<Normal, Tangential, Rolling> over simd::width sphere-sphere
-// contacts at once: gather the two particles' state per lane from packed records, build the
-// geometry as batches, run the laws instantiated with T = simd::Batch, return the results per
-// lane. The scalar path (pair_geometry + Contact::evaluate) is the reference; the kinematics and
-// the composition below restate contact/geometry.hpp and contact/contact.hpp step by step and
-// are tested against them to round-off (tests/unit/test_fast_paths.cpp).
+// The batched kernel's machinery: it evaluates simd::width sphere-sphere or sphere-wall contacts
+// at once (or N x simd::width as one simd::Pack<N>) by loading the particles' state per lane
+// from the packed records, building the geometry with the one generic formula of
+// contact/geometry.hpp, moving the contacts' states between their stores and the lanes, and
+// running the model's own evaluate() with the number type simd::Batch (or simd::Pack<N>). No
+// physics is restated here: every force, torque and contact quantity comes from the laws and
+// the geometry, which the scalar reference runs with T = double.
 //
-// A law with per-contact state cannot take a batch through its own `History&` (a struct of
-// doubles), so BatchTangential<L> maps a tangential law to its batched form: stateless laws
-// (NoFriction) use their own template force(); Mindlin gets the batched restatement of its
-// five steps (increment, projection, spring, Coulomb test, damping when sticking).
+// A model runs here when it is a BatchedContactModel (core/concepts.hpp): its state is a
+// template State<T> of numbers, so State<double> is K doubles per contact and State<Batch> K
+// batches; load_states / store_states transpose between the two (with AVX-512 one masked load
+// or store per lane and a register transpose).
 #include <granule/contact/contact.hpp>
 #include <granule/contact/geometry.hpp>
-#include <granule/contact/hooke.hpp>
-#include <granule/contact/mindlin.hpp>
-#include <granule/contact/no_friction.hpp>
-#include <granule/contact/no_rolling.hpp>
 #include <granule/contact/results.hpp>
+#include <granule/core/concepts.hpp>
 #include <granule/core/particles.hpp>
 #include <granule/parallel/omp.hpp>
 #include <granule/simd/batch.hpp>
 #include <granule/simd/fast_math.hpp>
 #include <granule/simd/pack.hpp>
 #include <granule/simd/records.hpp>
-#include <granule/contact/hertz.hpp>
-#include <granule/contact/cdt.hpp>
 
 #include <concepts>
 #include <cstddef>
+#include <new>
 #include <type_traits>
 #include <utility>
 
@@ -98,11 +95,10 @@ inline void transpose8(__m512d r0, __m512d r1, __m512d r2, __m512d r3, __m512d r
   out[1] = _mm512_permutex2var_pd(u1, even, u3);
   out[3] = _mm512_permutex2var_pd(u1, odd, u3);
 }
-/// The inverse for three columns: rows[l] = [c0[l] c1[l] c2[l] 0] (12 shuffles).
-[[gnu::always_inline]] inline void transpose3x8_rows(__m512d c0, __m512d c1, __m512d c2, __m256d* rows) {
-  const __m512d zero = _mm512_setzero_pd();
+/// The inverse for four columns: rows[l] = [c0[l] c1[l] c2[l] c3[l]] (12 shuffles).
+[[gnu::always_inline]] inline void transpose4x8_rows(__m512d c0, __m512d c1, __m512d c2, __m512d c3, __m256d* rows) {
   const __m512d u0 = _mm512_unpacklo_pd(c0, c1), u1 = _mm512_unpackhi_pd(c0, c1);  // [a0 b0 a2 b2 ..], [a1 b1 ..]
-  const __m512d u2 = _mm512_unpacklo_pd(c2, zero), u3 = _mm512_unpackhi_pd(c2, zero);
+  const __m512d u2 = _mm512_unpacklo_pd(c2, c3), u3 = _mm512_unpackhi_pd(c2, c3);
   const __m512i lo = _mm512_setr_epi64(0, 1, 8, 9, 2, 3, 10, 11);
   const __m512i hi = _mm512_setr_epi64(4, 5, 12, 13, 6, 7, 14, 15);
   const __m512d p02 = _mm512_permutex2var_pd(u0, lo, u2), p46 = _mm512_permutex2var_pd(u0, hi, u2);
@@ -122,213 +118,102 @@ inline void transpose8(__m512d r0, __m512d r1, __m512d r2, __m512d r3, __m512d r
 }
 #endif
 
-/// Batched form of a tangential law: History (batched), load/store per lane, force().
-template <class L>
-struct BatchTangential;
+/// Doubles per contact of a state S = M::State<double> (0 for a stateless model).
+template <class S>
+inline constexpr std::size_t state_doubles = std::is_empty_v<S> ? 0 : sizeof(S) / sizeof(double);
 
-template <class L>
-  requires(!has_history_v<L>) &&
-          requires(const L& law, const ContactGeometry<Batch>& g, const typename L::Params& p,
-                   const NormalForce<Batch>& fn, NoHistory& h) {
-            { law.force(g, p, fn, h) } -> std::same_as<TangentialForce<Batch>>;
-          }
-struct BatchTangential<L> {
-  using History = NoHistory;
-  template <class B>
-  using HistoryOf = NoHistory;
-  template <class H>
-  static void load(History&, H* const*, std::size_t = 0) {}
-  template <class H>
-  static void store(const History&, H* const*, std::size_t = 0) {}
-  template <class B>
-  static TangentialForce<B> force(const L& law, const ContactGeometry<B>& g, const typename L::Params& p,
-                                  const NormalForce<B>& fn, History& h) {
-    return law.force(g, p, fn, h);
-  }
-};
-
-/// Mindlin (LIGGGHTS tangential history), batched: the same steps as Mindlin::force.
-template <>
-struct BatchTangential<Mindlin> {
-  template <class B>
-  struct HistoryOf {
-    Vec3T<B> displacement;
-  };
-  using History = HistoryOf<Batch>;
-  /// The same for a Pack: N loads of width lanes each (all lanes full).
-  template <class H, std::size_t N>
-  static void load(HistoryOf<Pack<N>>& b, H* const* h) {
-    for (std::size_t q = 0; q < N; ++q) {
-      History one;
-      load(one, h + width * q, width);
-      for (Eigen::Index k = 0; k < 3; ++k) b.displacement[k].v[q] = one.displacement[k];
-    }
-  }
-  template <class H, std::size_t N>
-  static void store(const HistoryOf<Pack<N>>& b, H* const* h) {
-    for (std::size_t q = 0; q < N; ++q) {
-      History one;
-      for (Eigen::Index k = 0; k < 3; ++k) one.displacement[k] = b.displacement[k].v[q];
-      store(one, h + width * q, width);
-    }
-  }
-  /// h[l]->displacement for lanes l < count (the others repeat lane 0).
-  template <class H>
-  static void load(History& b, H* const* h, std::size_t count);
-  template <class H>
-  static void store(const History& b, H* const* h, std::size_t count) {
+/// out[k] = src[l][k] lane by lane for k < K (lanes >= count repeat lane 0): the states of
+/// width contacts, K doubles each, as K batches.
+template <std::size_t K>
+[[gnu::always_inline]] inline void load_states(const double* const* src, std::size_t count, Batch* out) {
 #if defined(__AVX512F__)
-    if constexpr (width == 8) {  // transposed to rows, one masked store of three doubles each
-      __m256d rows[8];
-      transpose3x8_rows(b.displacement[0], b.displacement[1], b.displacement[2], rows);
-      for (std::size_t l = 0; l < count; ++l) _mm256_mask_storeu_pd(h[l]->displacement.data(), 0x7, rows[l]);
-      return;
+  if constexpr (width == 8) {
+    for (std::size_t c0 = 0; c0 < K; c0 += 8) {  // eight doubles of each state at a time
+      constexpr auto mask_of = [](std::size_t n) { return static_cast<__mmask8>((1u << (n < 8 ? n : 8)) - 1u); };
+      const std::size_t n = K - c0 < 8 ? K - c0 : 8;
+      if (n <= 4) {  // one masked 256-bit load per lane, a 4 x 8 transpose
+        __m256d rows[8];
+        for (std::size_t l = 0; l < 8; ++l) rows[l] = _mm256_maskz_loadu_pd(mask_of(n), src[l < count ? l : 0] + c0);
+        __m512d c[4];
+        transpose4x8(rows, c);
+        for (std::size_t k = 0; k < n; ++k) out[c0 + k] = Batch(c[k]);
+      } else {
+        __m512d r[8], c[8];
+        for (std::size_t l = 0; l < 8; ++l) r[l] = _mm512_maskz_loadu_pd(mask_of(n), src[l < count ? l : 0] + c0);
+        transpose8(r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], c);
+        for (std::size_t k = 0; k < n; ++k) out[c0 + k] = Batch(c[k]);
+      }
     }
-#endif
-    alignas(64) double c[3][width];
-    for (int k = 0; k < 3; ++k) b.displacement[k].store_aligned(c[k]);
-    for (std::size_t l = 0; l < count; ++l) h[l]->displacement = Vec3(c[0][l], c[1][l], c[2][l]);
-  }
-  template <class B>
-  static TangentialForce<B> force(const Mindlin&, const ContactGeometry<B>& g, const Mindlin::Params& p,
-                                  const NormalForce<B>& fn, HistoryOf<B>& h) {
-    using xsimd::abs;
-    Vec3T<B>& s = h.displacement;
-    s += g.tangential_velocity * g.dt;
-    s -= s.dot(g.normal) * g.normal;
-    // |F_shear| > F_friction compared as squares, and F_friction / |F_shear| as one rsqrt of
-    // (kt |s|)^2: one dependent root-and-divide chain fewer than sqrt then divide
-    const B f_shear2 = (fn.kt * fn.kt) * s.squaredNorm();
-    const B f_friction = p.sliding * abs(fn.total);
-    const Vec3T<B> spring = -fn.kt * s;
-    const auto sliding = f_shear2 > f_friction * f_friction;  // then f_shear2 > 0
-    const B ratio = select(sliding, f_friction * rsqrt(select(sliding, f_shear2, B(1.0))), B(1.0));
-    const B damping = select(sliding, B(0.0), fn.gamma_t);
-    s *= ratio;
-    return {ratio * spring - damping * g.tangential_velocity};
-  }
-};
-
-template <class H>
-void BatchTangential<Mindlin>::load(History& b, H* const* h, std::size_t count) {
-#if defined(__AVX512F__)
-  if constexpr (width == 8) {  // one masked load of three doubles per lane, transposed
-    __m256d rows[8];
-    for (std::size_t l = 0; l < 8; ++l) rows[l] = _mm256_maskz_loadu_pd(0x7, h[l < count ? l : 0]->displacement.data());
-    __m512d c[4];
-    transpose4x8(rows, c);
-    for (Eigen::Index k = 0; k < 3; ++k) b.displacement[k] = Batch(c[k]);
     return;
   }
 #endif
-  for (int k = 0; k < 3; ++k)
-    b.displacement[k] = make_batch([&](std::size_t l) { return h[l < count ? l : 0]->displacement[k]; });
+  for (std::size_t k = 0; k < K; ++k) out[k] = make_batch([&](std::size_t l) { return src[l < count ? l : 0][k]; });
 }
 
-/// Batched form of a normal law: its own template force() by default (what a user's law gets);
-/// Hertz has a restatement with the divider-free square roots of fast_math.hpp.
-template <class L>
-struct BatchNormal {
-  template <class B>
-  static NormalForce<B> force(const L& law, const ContactGeometry<B>& g, const typename L::Params& p) {
-    return law.force(g, p);
+/// dst[l][k] = in[k] lane l, for lanes l < count and k < K (the inverse of load_states).
+template <std::size_t K>
+[[gnu::always_inline]] inline void store_states(const Batch* in, double* const* dst, std::size_t count) {
+#if defined(__AVX512F__)
+  if constexpr (width == 8) {
+    for (std::size_t c0 = 0; c0 < K; c0 += 8) {
+      constexpr auto mask_of = [](std::size_t n) { return static_cast<__mmask8>((1u << (n < 8 ? n : 8)) - 1u); };
+      const std::size_t n = K - c0 < 8 ? K - c0 : 8;
+      const auto col = [&](std::size_t k) { return k < n ? __m512d(in[c0 + k]) : _mm512_setzero_pd(); };
+      if (n <= 4) {  // transposed to rows, one masked store of n doubles each
+        __m256d rows[8];
+        transpose4x8_rows(col(0), col(1), col(2), col(3), rows);
+        for (std::size_t l = 0; l < count; ++l) _mm256_mask_storeu_pd(dst[l] + c0, mask_of(n), rows[l]);
+      } else {
+        __m512d rows[8];
+        transpose8(col(0), col(1), col(2), col(3), col(4), col(5), col(6), col(7), rows);
+        for (std::size_t l = 0; l < count; ++l) _mm512_mask_storeu_pd(dst[l] + c0, mask_of(n), rows[l]);
+      }
+    }
+    return;
   }
-};
-/// Hertz, batched: the formulas of Hertz::force with sqrt(x) = x / sqrt(x) from rsqrt, and
-/// sqrt(St m*) = sqrt(4 G*/E*) sqrt(Sn m*) (St / Sn = 4 G*/E*), one root fewer.
-template <>
-struct BatchNormal<Hertz> {
-  template <class B>
-  static NormalForce<B> force(const Hertz& law, const ContactGeometry<B>& g, const Hertz::Params& p) {
-    constexpr double sqrt_5_6 = 0.91287092917527685576;  // sqrt(5/6)
-    const B sqrtval = sqrt_nonneg(g.r_eff * g.overlap);
-    const B sn = (2.0 * p.young_eff) * sqrtval;
-    const B st = (8.0 * p.shear_eff) * sqrtval;
-    const B kn = ((4.0 / 3.0) * p.young_eff) * sqrtval;
-    const B root_sn_m = sqrt_nonneg(sn * g.m_eff);
-    const B gamma_n = (-2.0 * sqrt_5_6 * p.beta) * root_sn_m;
-    const B gamma_t = law.tangential_damping
-                          ? B((-2.0 * sqrt_5_6 * p.beta * std::sqrt(4.0 * p.shear_eff / p.young_eff)) * root_sn_m)
-                          : B(0.0);
-    const B elastic = kn * g.overlap;
-    B total = elastic - gamma_n * g.normal_velocity;
-    if (law.limit_force) total = select(total < B(0.0), B(0.0), total);
-    return {total, elastic, kn, st, gamma_n, gamma_t};
+#endif
+  alignas(64) double c[K > 0 ? K : 1][width];
+  for (std::size_t k = 0; k < K; ++k) in[k].store_aligned(c[k]);
+  for (std::size_t l = 0; l < count; ++l)
+    for (std::size_t k = 0; k < K; ++k) dst[l][k] = c[k][l];
+}
+
+/// The states of N x width contacts (all lanes full) as a State<Pack<N>>: number k of batch q
+/// is Batch k N + q of the packed state (a Pack<N> is N consecutive batches).
+template <std::size_t K, std::size_t N>
+[[gnu::always_inline]] inline void load_states_packed(const double* const* src, Batch* out) {
+  for (std::size_t q = 0; q < N; ++q) {
+    Batch one[K > 0 ? K : 1];
+    load_states<K>(src + width * q, width, one);
+    for (std::size_t k = 0; k < K; ++k) out[k * N + q] = one[k];
   }
+}
+template <std::size_t K, std::size_t N>
+[[gnu::always_inline]] inline void store_states_packed(const Batch* in, double* const* dst) {
+  for (std::size_t q = 0; q < N; ++q) {
+    Batch one[K > 0 ? K : 1];
+    for (std::size_t k = 0; k < K; ++k) one[k] = in[k * N + q];
+    store_states<K>(one, dst + width * q, width);
+  }
+}
+
+/// Room for a State<B> of the batched kernel, left uninitialised: the states are loaded into it
+/// number by number (a State is an aggregate of numbers, so its object is created implicitly
+/// by the byte array; initialising it first, as `State<B> st;` would, costs the packed kernel
+/// ~10 % in stores that the loads overwrite).
+template <class S>
+struct StateBuffer {
+  alignas(S) unsigned char bytes[sizeof(S)];
+  S& state() { return *std::launder(reinterpret_cast<S*>(bytes)); }
+  Batch* numbers() { return std::launder(reinterpret_cast<Batch*>(bytes)); }
 };
 
-/// Batched form of a stateless rolling law: its own template torque() by default; Cdt has a
-/// restatement with rsqrt (scale = mu_r kn dn R_r / |w_rel|).
-template <class L>
-struct BatchRolling {
-  template <class B>
-  static Vec3T<B> torque(const L& law, const ContactGeometry<B>& g, const typename L::Params& p,
-                         const NormalForce<B>& fn) {
-    NoHistory nh;
-    return law.torque(g, p, fn, nh);
-  }
-};
-template <>
-struct BatchRolling<Cdt> {
-  template <class B>
-  static Vec3T<B> torque(const Cdt& law, const ContactGeometry<B>& g, const Cdt::Params& p,
-                         const NormalForce<B>& fn) {
-    const Vec3T<B>& w = g.relative_angular_velocity;
-    const B w2 = w.squaredNorm();
-    const auto spinning = w2 > B(0.0);
-    const B inv = rsqrt(select(spinning, w2, B(1.0)));
-    const B scale = select(spinning, p.rolling * fn.elastic * g.rolling_radius * inv, B(0.0));
-    Vec3T<B> tau = scale * w;
-    if (!law.torsion_torque) tau -= tau.dot(g.normal) * g.normal;
-    return -tau;
-  }
-};
-
-namespace detail {
+/// The concepts under their kernel names: a model the batched kernel runs, and one it runs
+/// two batches at a time (core/concepts.hpp).
 template <class M>
-struct contact_parts {
-  static constexpr bool is_contact = false;
-};
-template <class N, class T, class R>
-struct contact_parts<Contact<N, T, R>> {
-  static constexpr bool is_contact = true;
-  using normal = N;
-  using tangential = T;
-  using rolling = R;
-};
-}  // namespace detail
-
-/// Opt-out for laws whose template body does not compile with T = Batch (a concept checks only
-/// the declaration). Hooke calls pow(batch, double), which xsimd 8.1 lacks (pow(x, T(0.2))
-/// would work), so it runs through the scalar kernel.
-template <class L>
-inline constexpr bool batch_disabled = false;
-template <>
-inline constexpr bool batch_disabled<Hooke> = true;
-
-/// A normal law whose force() instantiates with T = Batch (stateless).
-template <class L>
-concept SimdNormalLaw = !batch_disabled<L> && !has_history_v<L> && requires(const L& law, const ContactGeometry<Batch>& g,
-                                                      const typename L::Params& p) {
-  { law.force(g, p) } -> std::same_as<NormalForce<Batch>>;
-};
-/// A rolling law whose torque() instantiates with T = Batch (stateless).
-template <class L>
-concept SimdRollingLaw =
-    !has_history_v<L> && requires(const L& law, const ContactGeometry<Batch>& g,
-                                  const typename L::Params& p, const NormalForce<Batch>& fn,
-                                  NoHistory& h) {
-      { law.torque(g, p, fn, h) } -> std::same_as<Vec3T<Batch>>;
-    };
-template <class L>
-concept SimdTangentialLaw = requires { typename BatchTangential<L>::History; };
-
-/// A contact model the batched kernel can evaluate: Contact<N, T, R> with batch-capable laws.
+concept SimdContactModel = BatchedContactModel<M>;
 template <class M>
-concept SimdContactModel = detail::contact_parts<M>::is_contact &&
-                           SimdNormalLaw<typename detail::contact_parts<M>::normal> &&
-                           SimdTangentialLaw<typename detail::contact_parts<M>::tangential> &&
-                           SimdRollingLaw<typename detail::contact_parts<M>::rolling>;
+concept PackedContactModel = InterleavedContactModel<M>;
 
 /// Results of one batch, lane by lane (SoA, aligned): force on i, torques on i and j.
 struct BatchResult {
@@ -386,13 +271,6 @@ inline Batch gather(const double* kin, const LaneOffsets& o, std::size_t f) {
 }
 #endif
 
-/// The two particles' state of the lanes of a sphere-sphere batch, as read from the records.
-template <class B>
-struct PairInputs {
-  Vec3T<B> d, vr, wi, wj;  ///< x_i - x_j, v_i - v_j, w_i, w_j
-  B ri, rj, mi, mj;
-};
-
 /// The inputs of `width` sphere-sphere contacts (lanes' particles ii, jj) from packed records.
 inline void load_pair_inputs(const double* kin, const Index* ii, const Index* jj, PairInputs<Batch>& in) {
 #if defined(__AVX512F__) && !defined(GRANULE_NO_HW_GATHER)
@@ -438,47 +316,20 @@ inline void load_pair_inputs(const double* kin, const Index* ii, const Index* jj
   }
 }
 
-/// Geometry of sphere-sphere contacts from their inputs, as pair_geometry does for one:
-/// n = (x_i - x_j)/|x_i - x_j|, overlap = r_i + r_j - |d|, R* and m* harmonic, arms
-/// r - overlap/2, v_t = v_r - v_n n - (a_i w_i + a_j w_j) x n.
-template <class B>
-inline ContactGeometry<B> pair_kinematics(const PairInputs<B>& in, double dt) {
-  ContactGeometry<B> g;
-  // 1/|d| once (touching pairs: |d| > 0), then n = d / |d| and |d| = d.d / |d|
-  const B d2 = in.d.squaredNorm();
-  const B inv_dist = rsqrt(d2);
-  const B dist = d2 * inv_dist;
-  g.normal = in.d * inv_dist;
-  g.overlap = in.ri + in.rj - dist;
-  g.r_eff = in.ri * in.rj * rcp(in.ri + in.rj);
-  g.m_eff = in.mi * in.mj * rcp(in.mi + in.mj);
-  g.arm_i = in.ri - 0.5 * g.overlap;
-  g.arm_j = in.rj - 0.5 * g.overlap;
-  g.rolling_radius = g.r_eff;
-  g.normal_velocity = in.vr.dot(g.normal);
-  g.tangential_velocity =
-      in.vr - g.normal_velocity * g.normal - (g.arm_i * in.wi + g.arm_j * in.wj).cross(g.normal);
-  g.relative_angular_velocity = in.wi - in.wj;
-  g.dt = dt;
-  return g;
-}
-
 /// Geometry of `width` sphere-sphere contacts (lanes' particles ii, jj) from packed records.
 inline ContactGeometry<Batch> pair_geometry(const double* kin, const Index* ii, const Index* jj,
                                             double dt) {
   PairInputs<Batch> in;
   load_pair_inputs(kin, ii, jj, in);
-  return pair_kinematics(in, dt);
+  return granule::pair_geometry(in, dt);
 }
 
 /// Geometry of `width` sphere-wall contacts (particles ii, packed records), as wall_geometry
-/// does for one, given the wall's normal, overlap and velocity per lane as batches.
+/// does for one (the one formula: wall_geometry_relative), given the wall's normal, overlap and velocity per lane as batches.
 inline ContactGeometry<Batch> wall_geometry(const double* kin, const Index* ii, const Vec3T<Batch>& normal,
                                             Batch overlap, const Vec3T<Batch>& wall_velocity, double dt) {
-  ContactGeometry<Batch> g;
   Vec3T<Batch> vr, wi;
   Batch ri, mi;
-  g.normal = normal;
 #if defined(__AVX512F__) && !defined(GRANULE_NO_HW_GATHER)
   __m512d t[8], w[8];
   load_records(kin, ii, t, w);
@@ -497,17 +348,7 @@ inline ContactGeometry<Batch> wall_geometry(const double* kin, const Index* ii, 
   }
   ri = gather(kin, oi, 3), mi = gather(kin, oi, 7);
 #endif
-  g.overlap = overlap;
-  g.r_eff = ri;
-  g.m_eff = mi;
-  g.arm_i = ri - 0.5 * g.overlap;
-  g.arm_j = Batch(0.0);
-  g.rolling_radius = g.arm_i;
-  g.normal_velocity = vr.dot(g.normal);
-  g.tangential_velocity = vr - g.normal_velocity * g.normal - (g.arm_i * wi).cross(g.normal);
-  g.relative_angular_velocity = wi;
-  g.dt = dt;
-  return g;
+  return wall_geometry_relative(normal, overlap, vr, wi, ri, mi, dt);
 }
 /// The same with the normal, overlap and velocity per lane in arrays (SoA, lanes >= count
 /// repeat lane 0: the caller fills them).
@@ -523,20 +364,6 @@ inline ContactGeometry<Batch> wall_geometry(const double* kin, const Index* ii,
   return wall_geometry(kin, ii, n, Batch::load_aligned(overlap), v, dt);
 }
 
-/// The laws and their composition on a batch (or Pack) of contacts of geometry g, with the
-/// tangential history th (advanced in place): force on i, torques on i and j.
-template <class Model, class B, class TH>
-inline ContactResult<B> evaluate_laws(const Model& model, const typename Model::Params& p,
-                                      const ContactGeometry<B>& g, TH& th) {
-  using Parts = detail::contact_parts<Model>;
-  const NormalForce<B> fn = BatchNormal<typename Parts::normal>::force(model.normal, g, p.n);
-  const TangentialForce<B> ft =
-      BatchTangential<typename Parts::tangential>::force(model.tangential, g, p.t, fn, th);
-  const Vec3T<B> tr = BatchRolling<typename Parts::rolling>::torque(model.rolling, g, p.r, fn);
-  const Vec3T<B> n_x_ft = g.normal.cross(ft.force);
-  return {fn.total * g.normal + ft.force, -g.arm_i * n_x_ft + tr, -g.arm_j * n_x_ft - tr};
-}
-
 /// Stores batch q of r into out.
 template <class B>
 inline void store_result(const ContactResult<B>& r, std::size_t q, BatchResult& out) {
@@ -547,7 +374,7 @@ inline void store_result(const ContactResult<B>& r, std::size_t q, BatchResult& 
   }
 }
 
-/// Evaluates the laws on a batch of `count` <= width contacts of geometry g (lanes >= count are
+/// Evaluates the model on a batch of `count` <= width contacts of geometry g (lanes >= count are
 /// padding: neither stored nor meaningful), with uniform params and history h[l]. With Commit
 /// the history is advanced, else it is only read (the set-up pass).
 template <bool Commit, class Model>
@@ -555,14 +382,15 @@ template <bool Commit, class Model>
 void evaluate_geometry(const Model& model, const typename Model::Params& p,
                        const ContactGeometry<Batch>& g, typename Model::History* const* h,
                        std::size_t count, BatchResult& out) {
-  using Tang = BatchTangential<typename detail::contact_parts<Model>::tangential>;
-  using TangHistory = std::remove_reference_t<decltype(std::declval<typename Model::History&>().t)>;
-  TangHistory* tp[width];
-  for (std::size_t l = 0; l < width; ++l) tp[l] = &h[l < count ? l : 0]->t;
-  typename Tang::History th;
-  Tang::load(th, tp, count);
-  const ContactResult<Batch> r = evaluate_laws(model, p, g, th);
-  if constexpr (Commit) Tang::store(th, tp, count);
+  constexpr std::size_t K = state_doubles<typename Model::History>;
+  StateBuffer<typename Model::template State<Batch>> st;
+  ContactGeometry<Batch> gc = g;
+  gc.update_history = Commit;  // the set-up pass: LIGGGHTS shearupdate = 0
+  double* hp[width];
+  for (std::size_t l = 0; l < width; ++l) hp[l] = reinterpret_cast<double*>(h[l < count ? l : 0]);
+  if constexpr (K > 0) load_states<K>(hp, count, st.numbers());
+  const ContactResult<Batch> r = model.evaluate(gc, p, st.state());
+  if constexpr (Commit && K > 0) store_states<K>(st.numbers(), hp, count);
   store_result(r, 0, out);
 }
 
@@ -582,47 +410,27 @@ void evaluate_pairs(const Model& model, const typename Model::Params& p, const d
   evaluate_geometry<Commit>(model, p, pair_geometry(kin, ia, ja, dt), h, count, out);
 }
 
-/// Laws whose batched form (BatchNormal / BatchTangential / BatchRolling) is written for any
-/// batch type B, so that a Pack<N> of batches runs through it (see pack.hpp). A user's law is
-/// not, unless it opts in here: its template body is only known to compile with T = Batch.
-template <class L>
-inline constexpr bool packable = false;
-template <>
-inline constexpr bool packable<Hertz> = true;
-template <>
-inline constexpr bool packable<Mindlin> = true;
-template <>
-inline constexpr bool packable<Cdt> = true;
-template <>
-inline constexpr bool packable<NoFriction> = true;
-template <>
-inline constexpr bool packable<NoRolling> = true;
-
-/// A contact model whose laws are all packable: the kernel can evaluate N batches as one.
-template <class M>
-concept PackedContactModel = SimdContactModel<M> && packable<typename detail::contact_parts<M>::normal> &&
-                             packable<typename detail::contact_parts<M>::tangential> &&
-                             packable<typename detail::contact_parts<M>::rolling>;
-
 /// Evaluates N full batches of sphere-sphere contacts as one Pack<N> (lanes l of batch q are
 /// contacts width q + l: particles ii, jj, history h; uniform params); out[q] gets batch q's
-/// results. Every lane's arithmetic is that of evaluate_pairs, so the results are the same
-/// bits; only the order of the instructions differs (the N batches' chains interleaved).
+/// results. Every lane's arithmetic is that of evaluate_pairs and only the order of the
+/// instructions differs (the N batches' chains interleaved), so the results are the same to
+/// round-off (FMA contraction may differ, pack.hpp; for the stock model, the same bits).
 template <bool Commit, std::size_t N, class Model>
   requires PackedContactModel<Model>
 [[gnu::flatten]] void evaluate_pairs_packed(const Model& model, const typename Model::Params& p, const double* kin,
                            const Index* ii, const Index* jj, typename Model::History* const* h,
                            double dt, BatchResult (&out)[N]) {
-  using Tang = BatchTangential<typename detail::contact_parts<Model>::tangential>;
-  using TangHistory = std::remove_reference_t<decltype(std::declval<typename Model::History&>().t)>;
-  TangHistory* tp[N * width];
-  for (std::size_t l = 0; l < N * width; ++l) tp[l] = &h[l]->t;
+  constexpr std::size_t K = state_doubles<typename Model::History>;
+  double* hp[N * width];
+  for (std::size_t l = 0; l < N * width; ++l) hp[l] = reinterpret_cast<double*>(h[l]);
   PairInputs<Pack<N>> in;
   load_pair_inputs(kin, ii, jj, in);
-  typename Tang::template HistoryOf<Pack<N>> th;
-  Tang::load(th, tp);
-  const ContactResult<Pack<N>> r = evaluate_laws(model, p, pair_kinematics(in, dt), th);
-  if constexpr (Commit) Tang::store(th, tp);
+  StateBuffer<typename Model::template State<Pack<N>>> st;
+  if constexpr (K > 0) load_states_packed<K, N>(hp, st.numbers());
+  ContactGeometry<Pack<N>> g = granule::pair_geometry(in, dt);
+  g.update_history = Commit;  // the set-up pass: LIGGGHTS shearupdate = 0
+  const ContactResult<Pack<N>> r = model.evaluate(g, p, st.state());
+  if constexpr (Commit && K > 0) store_states_packed<K, N>(st.numbers(), hp);
   for (std::size_t q = 0; q < N; ++q) store_result(r, q, out[q]);
 }
 
