@@ -1,9 +1,13 @@
 // SPDX-License-Identifier: MIT
-// Pair-force kernels on the settled 10k bed (Hertz + Mindlin + CDT, settle-box parameters):
-//   BM_PairForces/scalar  one contact at a time: pair_geometry + Contact::evaluate (the reference)
-//   BM_PairForces/simd    simd::width contacts at a time: simd::evaluate_pairs
-//   BM_PairForces/packed  2 x simd::width at a time as one simd::Pack<2>: simd::evaluate_pairs_packed
+// Pair-force kernels on the settled 10k bed (settle-box parameters), per contact model:
+//   BM_PairForces_scalar  one contact at a time: pair_geometry + Model::evaluate (the reference)
+//   BM_PairForces_simd    simd::width contacts at a time: simd::evaluate_pairs
+//   BM_PairForces_packed  2 x simd::width at a time as one simd::Pack<2>: simd::evaluate_pairs_packed
 //                         (what Simulation runs for packable laws)
+// for the settle-box model Hertz + Mindlin + Cdt (the plain names, comparable with earlier
+// results) and, as BM_PairForces_<kernel><Name>, Hertz + Mindlin + Epsd, Hooke + Mindlin + Cdt
+// and Hertz + Mindlin + a user rolling law defined below (outside the library), each model with
+// its own History per contact (normal laws with limitForce on, as the settle box).
 //   BM_NarrowPhase/...    which candidates touch: simd::touching_pairs vs a plain scalar loop
 // items/s = contacts/s (pair forces) or candidate pairs/s (narrow phase). Both accumulate into
 // the packed per-particle buffer, as the Simulation does.
@@ -11,20 +15,58 @@
 
 #include <benchmark/benchmark.h>
 
+#include <string>
 #include <vector>
 
 using namespace granule;
 using namespace granule::bench;
 
 namespace {
+/// A user rolling law, written as an application would (outside include/): the rolling
+/// spring-slider of LIGGGHTS 3.8 `rolling_friction epsd` (src/rolling_model_epsd.h; Ai, Chen,
+/// Rotter, Ooi 2011, Powder Technol. 206:269, model C; after Iwashita & Oda 1998, J. Eng. Mech.
+/// 124:285) without its dashpot, whose stiffness follows the normal spring:
+///   k_r = 2.25 kn mu_r^2 R*^2;  M += k_r w_t dt (w_t the rolling part of w_rel; not in the
+///   set-up pass), capped at mu_r R* |F_n|;  torque on i = -M.
+/// Its state, M, is a State<T> of Vec3T<T>: the batched kernel holds it for a batch of contacts.
+struct UserRolling {
+  static constexpr std::string_view name = "user_rolling";
+  struct Params {
+    double mu;  ///< mu_r [-]
+  };
+  template <class T>
+  struct State {
+    Vec3T<T> m = Vec3T<T>::Zero();  ///< spring torque [N m]
+  };
+  using History = State<double>;
+  Params make_params(const MaterialPair& mp) const { return {mp.pair.rolling}; }
+  template <class T>
+  Vec3T<T> torque(const ContactGeometry<T>& g, const Params& p, const NormalForce<T>& fn, State<T>& s) const {
+    using granule::abs, granule::rsqrt, granule::select;
+    const T arm = p.mu * g.r_eff;  // mu_r R*
+    if (g.update_history) {
+      const Vec3T<T>& w = g.relative_angular_velocity;
+      s.m += ((2.25 * g.dt) * fn.kn * arm * arm) * (w - g.normal.dot(w) * g.normal);
+    }
+    const T limit = arm * abs(fn.total), m2 = s.m.squaredNorm();
+    const auto capped = m2 > limit * limit;
+    s.m *= select(capped, limit * rsqrt(select(capped, m2, T(1.0))), T(1.0));
+    return -s.m;
+  }
+};
+
+using HertzMindlinEpsd = Contact<Hertz, Mindlin, Epsd>;
+using HookeMindlinCdt = Contact<Hooke, Mindlin, Cdt>;
+using HertzMindlinUserRolling = Contact<Hertz, Mindlin, UserRolling>;
+static_assert(simd::PackedContactModel<Model> && simd::PackedContactModel<HertzMindlinEpsd> &&
+              simd::PackedContactModel<HookeMindlinCdt> && simd::PackedContactModel<HertzMindlinUserRolling>);
+
+/// The settled bed's contacts, shared by every model.
 struct PairSetup {
   ParticleStore ps;
   std::vector<PairIndex> pairs;
   std::vector<std::uint32_t> contacts;
-  std::vector<Model::History> hist;
   aligned_vector<double> kin, acc;
-  Model model = settle_box_model();
-  Model::Params params{};
   bool synthetic = false;
 };
 PairSetup& setup() {
@@ -37,19 +79,37 @@ PairSetup& setup() {
     p.ps = sim.particles();
     const auto pr = sim.search().pairs();
     p.pairs.assign(pr.begin(), pr.end());
-    p.hist.resize(p.pairs.size());
     p.kin.resize(p.ps.size() * simd::kin_stride);
     p.acc.assign(p.ps.size() * simd::acc_stride, 0.0);
     simd::pack_kinematics(p.ps, p.kin.data());
     p.contacts.resize(p.pairs.size() + 1);
     p.contacts.resize(simd::touching_pairs(p.pairs.data(), 0, p.pairs.size(), p.kin.data(),
                                            p.contacts.data(), [](std::size_t) {}));
-    const Material steel{1.0e7, 0.267, 7980};
-    p.params = p.model.make_params({steel, steel, {0.3, 0.5, 0.5}});
     return p;
   }();
   return s;
 }
+
+/// Model M with the settle-box's pair parameters and one M::History per candidate pair.
+template <class M>
+struct ModelSetup {
+  M model;
+  typename M::Params params;
+  std::vector<typename M::History> hist;
+};
+template <class M>
+ModelSetup<M>& model_setup() {
+  static ModelSetup<M> s = [] {
+    ModelSetup<M> m;
+    m.model.normal.limit_force = true;  // limitForce on
+    const Material steel{1.0e7, 0.267, 7980};
+    m.params = m.model.make_params({steel, steel, {0.3, 0.5, 0.5}});
+    m.hist.resize(setup().pairs.size());
+    return m;
+  }();
+  return s;
+}
+
 void add(double* acc, Index i, Index j, const double* f, const double* ti, const double* tj) {
   double* a = acc + simd::acc_stride * i;
   double* b = acc + simd::acc_stride * j;
@@ -59,8 +119,10 @@ void add(double* acc, Index i, Index j, const double* f, const double* ti, const
 }
 }  // namespace
 
+template <class M>
 static void BM_PairForces_scalar(benchmark::State& state) {
   PairSetup& s = setup();
+  ModelSetup<M>& m = model_setup<M>();
   const ParticleStore& ps = s.ps;
   for (auto _ : state) {
     for (const std::uint32_t k : s.contacts) {
@@ -69,7 +131,7 @@ static void BM_PairForces_scalar(benchmark::State& state) {
           ps.position.get(i), ps.position.get(j), ps.velocity.get(i), ps.velocity.get(j),
           ps.angular_velocity.get(i), ps.angular_velocity.get(j), ps.radius[i], ps.radius[j],
           ps.mass[i], ps.mass[j], 5e-6);
-      const ContactResult<double> r = s.model.evaluate(g, s.params, s.hist[k]);
+      const ContactResult<double> r = m.model.evaluate(g, m.params, m.hist[k]);
       add(s.acc.data(), i, j, r.force.data(), r.torque_i.data(), r.torque_j.data());
     }
     benchmark::DoNotOptimize(s.acc.data());
@@ -78,22 +140,23 @@ static void BM_PairForces_scalar(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(s.contacts.size()));
   state.SetLabel(s.synthetic ? "synthetic bed" : "settle-box 10k bed");
 }
-BENCHMARK(BM_PairForces_scalar);
 
+template <class M>
 static void BM_PairForces_simd(benchmark::State& state) {
   PairSetup& s = setup();
+  ModelSetup<M>& m = model_setup<M>();
   constexpr std::size_t W = simd::width;
   const std::size_t full = s.contacts.size() / W * W;
   Index ii[W], jj[W];
-  Model::History* hp[W];
+  typename M::History* hp[W];
   simd::BatchResult out;
   for (auto _ : state) {
     for (std::size_t b = 0; b < full; b += W) {
       for (std::size_t l = 0; l < W; ++l) {
         const std::uint32_t k = s.contacts[b + l];
-        ii[l] = s.pairs[k].i, jj[l] = s.pairs[k].j, hp[l] = &s.hist[k];
+        ii[l] = s.pairs[k].i, jj[l] = s.pairs[k].j, hp[l] = &m.hist[k];
       }
-      simd::evaluate_pairs<true>(s.model, s.params, s.kin.data(), ii, jj, hp, W, 5e-6, out);
+      simd::evaluate_pairs<true>(m.model, m.params, s.kin.data(), ii, jj, hp, W, 5e-6, out);
       simd::accumulate_batch(s.acc.data(), ii, jj, out, W);
     }
     benchmark::DoNotOptimize(s.acc.data());
@@ -102,22 +165,23 @@ static void BM_PairForces_simd(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(full));
   state.SetLabel("width " + std::to_string(W));
 }
-BENCHMARK(BM_PairForces_simd);
 
+template <class M>
 static void BM_PairForces_packed(benchmark::State& state) {
   PairSetup& s = setup();
+  ModelSetup<M>& m = model_setup<M>();
   constexpr std::size_t W = simd::width, L = 2 * W;
   const std::size_t full = s.contacts.size() / L * L;
   Index ii[L], jj[L];
-  Model::History* hp[L];
+  typename M::History* hp[L];
   simd::BatchResult out[2];
   for (auto _ : state) {
     for (std::size_t b = 0; b < full; b += L) {
       for (std::size_t l = 0; l < L; ++l) {
         const std::uint32_t k = s.contacts[b + l];
-        ii[l] = s.pairs[k].i, jj[l] = s.pairs[k].j, hp[l] = &s.hist[k];
+        ii[l] = s.pairs[k].i, jj[l] = s.pairs[k].j, hp[l] = &m.hist[k];
       }
-      simd::evaluate_pairs_packed<true, 2>(s.model, s.params, s.kin.data(), ii, jj, hp, 5e-6, out);
+      simd::evaluate_pairs_packed<true, 2>(m.model, m.params, s.kin.data(), ii, jj, hp, 5e-6, out);
       simd::accumulate_batch(s.acc.data(), ii, jj, out[0], W);
       simd::accumulate_batch(s.acc.data(), ii + W, jj + W, out[1], W);
     }
@@ -127,7 +191,20 @@ static void BM_PairForces_packed(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(full));
   state.SetLabel("2 x width " + std::to_string(W));
 }
-BENCHMARK(BM_PairForces_packed);
+
+// the settle-box model under its earlier names, then the others as BM_PairForces_<kernel><Model>
+BENCHMARK(BM_PairForces_scalar<Model>)->Name("BM_PairForces_scalar");
+BENCHMARK(BM_PairForces_simd<Model>)->Name("BM_PairForces_simd");
+BENCHMARK(BM_PairForces_packed<Model>)->Name("BM_PairForces_packed");
+BENCHMARK_TEMPLATE(BM_PairForces_scalar, HertzMindlinEpsd);
+BENCHMARK_TEMPLATE(BM_PairForces_simd, HertzMindlinEpsd);
+BENCHMARK_TEMPLATE(BM_PairForces_packed, HertzMindlinEpsd);
+BENCHMARK_TEMPLATE(BM_PairForces_scalar, HookeMindlinCdt);
+BENCHMARK_TEMPLATE(BM_PairForces_simd, HookeMindlinCdt);
+BENCHMARK_TEMPLATE(BM_PairForces_packed, HookeMindlinCdt);
+BENCHMARK_TEMPLATE(BM_PairForces_scalar, HertzMindlinUserRolling);
+BENCHMARK_TEMPLATE(BM_PairForces_simd, HertzMindlinUserRolling);
+BENCHMARK_TEMPLATE(BM_PairForces_packed, HertzMindlinUserRolling);
 
 static void BM_NarrowPhase_scalar(benchmark::State& state) {
   PairSetup& s = setup();

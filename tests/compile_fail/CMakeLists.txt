@@ -5,7 +5,8 @@ set(_cases
   "no_params|a NormalLaw needs `struct Params`"
   "wrong_return|a NormalLaw needs `NormalForce<double> force"
   "bad_tangential|a TangentialLaw needs `TangentialForce<double> force"
-  "bad_integrator|an Integrator needs `void before_force")
+  "bad_integrator|an Integrator needs `void before_force"
+  "not_batched|a batched model needs its laws .or its evaluate. written as templates on the number type")
 foreach(entry ${_cases})
   string(REPLACE "|" ";" parts "${entry}")
   list(GET parts 0 name)

@@ -39,7 +39,7 @@ double discharge(bool stl, unsigned seed, int n_particles) {
   using Model = Contact<Hertz, Mindlin, Cdt>;
   Model model;
   model.normal.limit_force = true;
-  Simulation<Model, VelocityVerlet, VerletList<CellGrid>> sim({.dt = 5e-6, .gravity = {0, 0, -9.81}}, model);
+  Simulation<Model, VelocityVerlet, VerletList<CellGrid>, MeshWalls> sim({.dt = 5e-6, .gravity = {0, 0, -9.81}}, model);
   const MaterialId m = sim.add_material({1.0e7, 0.267, 7980});
   sim.set_pair(m, m, {.restitution = 0.3, .sliding = 0.5, .rolling = 0.5});
   WallId plug;

@@ -23,7 +23,7 @@ using namespace granule;
 namespace {
 
 using Model = Contact<Hertz, Mindlin, Cdt>;
-using Sim = Simulation<Model, VelocityVerlet, BruteForce>;
+using Sim = Simulation<Model, VelocityVerlet, BruteForce, MeshWalls>;
 
 // The anchor material (../shared/anchors/README.md): soft steel, e 0.3, mu 0.5.
 const Material steel{1.0e7, 0.267, 7980};
@@ -159,7 +159,7 @@ TEST_CASE("shaking a closed box mesh: no particle escapes") {
   // mesh wall that lost a contact at a seam, an edge or a corner would let one through.
   const double L = 0.008;
   const test::Soup soup = test::box({0, 0, 0}, {L, L, L}, 3);
-  Simulation<Model, VelocityVerlet, VerletList<CellGrid>> sim({.dt = dt, .gravity = {0, 0, -grav}});
+  Simulation<Model, VelocityVerlet, VerletList<CellGrid>, MeshWalls> sim({.dt = dt, .gravity = {0, 0, -grav}});
   const MaterialId m = sim.add_material(steel);
   sim.set_pair(m, m, {.restitution = 0.3, .sliding = 0.5, .rolling = 0.1});
   const WallId w = sim.add_wall(Mesh(soup), m);

@@ -41,8 +41,10 @@ struct Hooke {
   NormalForce<T> force(const ContactGeometry<T>& g, const Params& p) const {
     const T sqrt_r = sqrt_nonneg(g.r_eff);
     const double v2 = characteristic_velocity * characteristic_velocity;
+    // x^(1/5) as exp(log(x) / 5) (x > 0): a few ulps, without pow's special cases (about twice
+    // as fast batched)
     const T kn = (16.0 / 15.0) * sqrt_r * p.young_eff *
-                 pow(15.0 * g.m_eff * v2 * rcp(16.0 * sqrt_r * p.young_eff), 0.2);
+                 exp(0.2 * log(15.0 * g.m_eff * v2 * rcp(16.0 * sqrt_r * p.young_eff)));
     const T gamma_n = sqrt_nonneg(4.0 * g.m_eff * kn * p.damp);
     const T elastic = kn * g.overlap;
     T total = elastic - gamma_n * g.normal_velocity;

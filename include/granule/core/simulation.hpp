@@ -1001,18 +1001,17 @@ class Simulation {
     const double* r = ps_.radius.data();
     const double* m = ps_.mass.data();
     const std::uint32_t* mat = ps_.material.data();
-    const ContactGeometry<double> g = pair_geometry(
+    ContactGeometry<double> g = pair_geometry(
         ps_.position.get(i), ps_.position.get(j), ps_.velocity.get(i), ps_.velocity.get(j),
         ps_.angular_velocity.get(i), ps_.angular_velocity.get(j), r[i], r[j], m[i], m[j], cfg_.dt);
+    g.update_history = Commit;  // the set-up pass: LIGGGHTS shearupdate = 0
     const Params& p = params_(mat[i], mat[j]);
-    ContactGeometry<double> gs = g;
-    gs.update_history = Commit;  // the set-up pass: LIGGGHTS shearupdate = 0
     ContactResult<double> res;
     if constexpr (Commit) {
-      res = model_.evaluate(gs, p, pair_hist_.touch(k));
+      res = model_.evaluate(g, p, pair_hist_.touch(k));
     } else {
       History h = pair_hist_.active(k) ? pair_hist_.history(k) : History{};
-      res = model_.evaluate(gs, p, h);
+      res = model_.evaluate(g, p, h);
     }
     accumulate(acc, i, j, res.force.data(), res.torque_i.data(), res.torque_j.data());
   }

@@ -50,10 +50,11 @@
 //
 // Entry point for a Hall funnel from the anchor files (STL in metres):
 //   Mesh funnel = Mesh::from_stl("geom/funnel.stl");          // or from_stl(path, 1e-3) for mm
-//   WallId w = sim.add_wall(funnel, steel);                    // Mesh is in DefaultWalls
+//   WallId w = sim.add_wall(funnel, steel);                    // Simulation<..., MeshWalls>
 #include <granule/core/error.hpp>
 #include <granule/core/types.hpp>
 #include <granule/geometry/wall_contact.hpp>
+#include <granule/geometry/wall_set.hpp>
 #include <granule/io/stl.hpp>
 
 #include <algorithm>
@@ -766,5 +767,8 @@ class Mesh {
   Vec3 angular_velocity_ = Vec3::Zero();
   Vec3 rotation_centre_ = Vec3::Zero();
 };
+
+/// The analytic walls and triangle meshes (DefaultWalls holds the analytic ones only).
+using MeshWalls = WallSet<Plane, Disk, Cylinder, ConeFrustum, Mesh>;
 
 }  // namespace granule

@@ -9,7 +9,6 @@
 #include <granule/geometry/cone_frustum.hpp>
 #include <granule/geometry/cylinder.hpp>
 #include <granule/geometry/disk.hpp>
-#include <granule/geometry/mesh.hpp>
 #include <granule/geometry/plane.hpp>
 #include <granule/geometry/wall_contact.hpp>
 
@@ -140,6 +139,9 @@ class WallSet {
   std::vector<std::pair<std::uint32_t, std::uint32_t>> index_;
 };
 
-using DefaultWalls = WallSet<Plane, Disk, Cylinder, ConeFrustum, Mesh>;
+/// The analytic walls: what Simulation holds unless told otherwise. Triangle meshes (and the STL
+/// reader they bring) are opt-in: `Simulation<Model, Integ, Search, MeshWalls>` with
+/// <granule/geometry/mesh.hpp>.
+using DefaultWalls = WallSet<Plane, Disk, Cylinder, ConeFrustum>;
 
 }  // namespace granule

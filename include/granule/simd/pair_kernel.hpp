@@ -380,16 +380,16 @@ inline void store_result(const ContactResult<B>& r, std::size_t q, BatchResult& 
 template <bool Commit, class Model>
   requires SimdContactModel<Model>
 void evaluate_geometry(const Model& model, const typename Model::Params& p,
-                       const ContactGeometry<Batch>& g, typename Model::History* const* h,
+                       ContactGeometry<Batch> g, typename Model::History* const* h,
                        std::size_t count, BatchResult& out) {
   constexpr std::size_t K = state_doubles<typename Model::History>;
   StateBuffer<typename Model::template State<Batch>> st;
-  ContactGeometry<Batch> gc = g;
-  gc.update_history = Commit;  // the set-up pass: LIGGGHTS shearupdate = 0
+  // (g by value: the callers pass a temporary, so no copy of its 17 batches is made)
+  g.update_history = Commit;  // the set-up pass: LIGGGHTS shearupdate = 0
   double* hp[width];
   for (std::size_t l = 0; l < width; ++l) hp[l] = reinterpret_cast<double*>(h[l < count ? l : 0]);
   if constexpr (K > 0) load_states<K>(hp, count, st.numbers());
-  const ContactResult<Batch> r = model.evaluate(gc, p, st.state());
+  const ContactResult<Batch> r = model.evaluate(g, p, st.state());
   if constexpr (Commit && K > 0) store_states<K>(st.numbers(), hp, count);
   store_result(r, 0, out);
 }
