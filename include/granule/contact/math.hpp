@@ -3,7 +3,10 @@
 // The number vocabulary of the laws. A law is written once, as a template on its number type T,
 // and the library runs the same body with T = double (the scalar reference), T = simd::Batch
 // (simd::width contacts at once) and T = simd::Pack<N> (N batches interleaved). The body may use
-// +, -, *, /, comparisons, Eigen's Vec3T<T> algebra and the functions below, called unqualified:
+// +, -, *, /, comparisons, Eigen's Vec3T<T> algebra and the functions below, called unqualified
+// (inside namespace granule; elsewhere bring them in with using-declarations, e.g.
+// `using granule::abs, granule::sqrt;`: with `using namespace granule;` alone, sqrt, abs, pow, exp
+// and log of a double are ambiguous with the C library's ::sqrt ...):
 //   select(c, a, b)   c ? a : b lane by lane (never `if` on a comparison of T values)
 //   sqrt_nonneg(x)    sqrt(x) for x >= 0 (0 for x <= 0)
 //   rsqrt(x), rcp(x)  1/sqrt(x), 1/x for x > 0
