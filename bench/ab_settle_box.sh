@@ -7,7 +7,8 @@
 # usage: bench/ab_settle_box.sh N STEPS BIN_A [ARGS_A...] -- BIN_B [ARGS_B...]
 #   e.g. bench/ab_settle_box.sh 7 1000 /tmp/settle_box_old -- build-bench-native/bench/settle_box
 #        bench/ab_settle_box.sh 7 1000 build-bench-native/bench/settle_box --near 0 -- build-bench-native/bench/settle_box
-# DATA (environment) overrides the bed (default ../shared/anchors/settle-box/box10000_settled.txt).
+# DATA (environment) is the settle-box bed to read (a LIGGGHTS text dump; default: box10000_settled.txt
+# in the reference-bed folder beside the repository, see bench/README.md).
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 [[ $# -ge 4 ]] || { sed -n 2,10p "$0"; exit 2; }
