@@ -15,9 +15,14 @@ granule_enable_warnings(settle_box)
 add_executable(machine_probe machine_probe.cpp)
 target_link_libraries(machine_probe PRIVATE granule_project_options)
 granule_enable_warnings(machine_probe)
-# the anchors' settled beds, when the shared folder is next to the repository
-set(GRANULE_ANCHOR_DIR "${PROJECT_SOURCE_DIR}/../shared/anchors/settle-box" CACHE PATH
-    "settle-box anchor folder (benchmarks fall back to a synthetic bed without it)")
+# The settle-box reference beds (LIGGGHTS 3.8 reference run, bench/data/README.md), unpacked
+# into the build tree; another folder with the same files may be given.
+set(_settle_box_dir "${CMAKE_CURRENT_BINARY_DIR}/settle-box")
+if(NOT EXISTS "${_settle_box_dir}/box50000_settled.txt")
+  file(ARCHIVE_EXTRACT INPUT "${CMAKE_CURRENT_SOURCE_DIR}/data/settle-box.tar.xz" DESTINATION "${_settle_box_dir}")
+endif()
+set(GRANULE_ANCHOR_DIR "${_settle_box_dir}" CACHE PATH
+    "settle-box folder (box10000_settled.txt, box50000_settled.txt; benchmarks fall back to a synthetic bed without it)")
 foreach(src ${_bench_sources})
   get_filename_component(name ${src} NAME_WE)
   target_compile_definitions(${name} PRIVATE GRANULE_ANCHOR_DIR="${GRANULE_ANCHOR_DIR}")

@@ -19,7 +19,7 @@ while [[ $# -gt 0 && "$1" != "--" ]]; do a+=("$1"); shift; done
 [[ $# -gt 1 ]] || { echo "ab_settle_box: missing '-- BIN_B'" >&2; exit 2; }
 shift
 b=("$@")
-data="${DATA:-$here/../../shared/anchors/settle-box/box10000_settled.txt}"
+data="${DATA:-$(bash "$here/settle_box_data.sh")/box10000_settled.txt}"
 [[ -f "$data" ]] || { echo "ab_settle_box: no bed at $data (set DATA)" >&2; exit 1; }
 run() { "$@" --data "$data" --steps "$steps" 2>/dev/null | sed -n 's/.*us_per_particle_step=\([0-9.]*\).*/\1/p'; }
 ra=() rb=()

@@ -6,12 +6,13 @@
 //                         (what Simulation runs for packable laws)
 // for the settle-box model Hertz + Mindlin + Cdt (the plain names, comparable with earlier
 // results) and, as BM_PairForces_<kernel><Name>, Hertz + Mindlin + Epsd, Hooke + Mindlin + Cdt
-// and Hertz + Mindlin + a user rolling law defined below (outside the library), each model with
+// and Hertz + Mindlin + a user rolling law (examples/custom_laws.hpp, outside the library), each model with
 // its own History per contact (normal laws with limitForce on, as the settle box).
 //   BM_NarrowPhase/...    which candidates touch: simd::touching_pairs vs a plain scalar loop
 // items/s = contacts/s (pair forces) or candidate pairs/s (narrow phase). Both accumulate into
 // the packed per-particle buffer, as the Simulation does.
 #include "bench_support.hpp"
+#include "../examples/custom_laws.hpp"
 
 #include <benchmark/benchmark.h>
 
@@ -22,42 +23,12 @@ using namespace granule;
 using namespace granule::bench;
 
 namespace {
-/// A user rolling law, written as an application would (outside include/): the rolling
-/// spring-slider of LIGGGHTS 3.8 `rolling_friction epsd` (src/rolling_model_epsd.h; Ai, Chen,
-/// Rotter, Ooi 2011, Powder Technol. 206:269, model C; after Iwashita & Oda 1998, J. Eng. Mech.
-/// 124:285) without its dashpot, whose stiffness follows the normal spring:
-///   k_r = 2.25 kn mu_r^2 R*^2;  M += k_r w_t dt (w_t the rolling part of w_rel; not in the
-///   set-up pass), capped at mu_r R* |F_n|;  torque on i = -M.
-/// Its state, M, is a State<T> of Vec3T<T>: the batched kernel holds it for a batch of contacts.
-struct UserRolling {
-  static constexpr std::string_view name = "user_rolling";
-  struct Params {
-    double mu;  ///< mu_r [-]
-  };
-  template <class T>
-  struct State {
-    Vec3T<T> m = Vec3T<T>::Zero();  ///< spring torque [N m]
-  };
-  using History = State<double>;
-  Params make_params(const MaterialPair& mp) const { return {mp.pair.rolling}; }
-  template <class T>
-  Vec3T<T> torque(const ContactGeometry<T>& g, const Params& p, const NormalForce<T>& fn, State<T>& s) const {
-    using granule::abs, granule::rsqrt, granule::select;
-    const T arm = p.mu * g.r_eff;  // mu_r R*
-    if (g.update_history) {
-      const Vec3T<T>& w = g.relative_angular_velocity;
-      s.m += ((2.25 * g.dt) * fn.kn * arm * arm) * (w - g.normal.dot(w) * g.normal);
-    }
-    const T limit = arm * abs(fn.total), m2 = s.m.squaredNorm();
-    const auto capped = m2 > limit * limit;
-    s.m *= select(capped, limit * rsqrt(select(capped, m2, T(1.0))), T(1.0));
-    return -s.m;
-  }
-};
 
 using HertzMindlinEpsd = Contact<Hertz, Mindlin, Epsd>;
 using HookeMindlinCdt = Contact<Hooke, Mindlin, Cdt>;
-using HertzMindlinUserRolling = Contact<Hertz, Mindlin, UserRolling>;
+// a user law written outside include/, as an application would: the rolling spring-slider with a
+// history of its own of examples/custom_laws.hpp (the custom_contact example's)
+using HertzMindlinUserRolling = Contact<Hertz, Mindlin, user::SpringRolling>;
 static_assert(simd::PackedContactModel<Model> && simd::PackedContactModel<HertzMindlinEpsd> &&
               simd::PackedContactModel<HookeMindlinCdt> && simd::PackedContactModel<HertzMindlinUserRolling>);
 

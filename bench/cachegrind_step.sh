@@ -20,7 +20,7 @@
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(dirname "$here")
-anchors="$root/../shared/anchors/settle-box"
+anchors="$(bash "$here/settle_box_data.sh")"  # the settle-box beds (bench/data/README.md)
 s1=10 s2=40 ll=8388608 build="$root/build-cachegrind" keep="" lines=0
 while [ $# -gt 0 ]; do
   case "$1" in

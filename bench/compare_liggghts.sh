@@ -14,7 +14,7 @@ root="$(dirname "$here")"
 steps=2000
 repeat=3
 build=""
-anchor="${root}/../shared/anchors/settle-box"
+anchor=""  # default: bench/data/settle-box.tar.xz, unpacked (bench/settle_box_data.sh)
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --steps) steps="$2"; shift 2 ;;
@@ -32,12 +32,22 @@ fi
 sb="$build/bench/settle_box"
 [[ -x "$sb" ]] || { echo "compare_liggghts: no settle_box in '$build' (build the bench first)" >&2; exit 1; }
 command -v liggghts >/dev/null || { echo "compare_liggghts: liggghts not found (apt-get install liggghts)" >&2; exit 1; }
-[[ -f "$anchor/box10000.restart" ]] || { echo "compare_liggghts: no anchor in $anchor" >&2; exit 1; }
+[[ -n "$anchor" ]] || anchor="$(bash "$here/settle_box_data.sh")"
+[[ -f "$anchor/box10000_settled.txt" ]] || { echo "compare_liggghts: no settle-box case in $anchor" >&2; exit 1; }
 
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
-cp "$anchor"/in.settle-box-timed "$anchor"/material.in "$anchor"/box10000.restart "$work"/
+cp "$anchor"/in.settle-box* "$anchor"/material.in "$anchor"/box10000.data "$work"/
+[[ -f "$anchor/box10000.restart" ]] && cp "$anchor/box10000.restart" "$work"/
 chmod u+w "$work"/*
+if [[ ! -f "$work/box10000.restart" ]]; then
+  # LIGGGHTS' own settled state, once: pour and settle the cloud (about 2.5 minutes), kept
+  # beside the unpacked case for the next run
+  echo "compare_liggghts: settling box10000.data in LIGGGHTS for its restart file (once)"
+  (cd "$work" && liggghts -in in.settle-box -log none -echo none > settle.log 2>&1) ||
+    { echo "compare_liggghts: LIGGGHTS settle run failed (see $work/settle.log)" >&2; exit 1; }
+  cp "$work/box10000.restart" "$anchor"/ 2>/dev/null || true
+fi
 data="$anchor/box10000_settled.txt"
 
 echo "machine: $(nproc) cores, $(lscpu | sed -n 's/^Model name:[[:space:]]*//p'), load $(cut -d' ' -f1-3 /proc/loadavg)"

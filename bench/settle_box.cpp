@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// settle_box: the LIGGGHTS settle-box speed reference (../shared/anchors/settle-box/) as a plain
+// settle_box: the LIGGGHTS settle-box speed reference (LIGGGHTS 3.8 reference run, bench/data/README.md) as a plain
 // program. Reads the settled bed's LIGGGHTS text dump (header, then `id x y z vx vy vz radius`),
 // starts from those positions and velocities (zero spin, no contact history), puts the five
 // plane walls of the box (x = 0, x = L, y = 0, y = L, z = 0), runs M steps of the anchor's model

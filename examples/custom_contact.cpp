@@ -1,105 +1,34 @@
 // SPDX-License-Identifier: MIT
-// User-defined laws, written outside include/ and plugged into the library's Contact<>:
-//  - CohesiveHooke, a normal law: a linear spring-dashpot (damping from the restitution
-//    coefficient, exact for a linear oscillator) plus a constant pull-off force F_c = 3/2 pi w R*,
-//    the JKR pull-off force (Johnson, Kendall, Roberts 1971, Proc. R. Soc. A 324:301) of surface
-//    energy w, applied while the spheres overlap: a deliberately simple cohesion model. The
-//    library's narrow phase evaluates only touching pairs (overlap > 0), so a law cannot act
-//    before contact: a cohesion that reaches across a gap (a liquid bridge) cannot be written
-//    as a law yet.
-//  - SpringRolling, a rolling law with a history of its own: a rolling spring-slider in the
-//    spirit of Iwashita & Oda 1998 (J. Eng. Mech. 124:285): M += k_r w_t dt with
-//    k_r = k R*^2, capped at mu_r R* |F_n|.
-// Both are written once as templates on the number type T, in the vocabulary of
-// granule/contact/math.hpp, so the library runs the same bodies for one contact (T = double)
-// and for a batch of contacts (T = simd::Batch, simd::Pack<2>): the model runs batched.
-#include <granule/granule.hpp>
+// User-defined laws plugged into the library's Contact<> (custom_laws.hpp: a cohesive linear
+// spring acting from a small separation, with its constants per material pair, and a rolling
+// spring-slider with a history of its own), run batched like the stock laws:
+//   drop:    a bead dropped onto a floor, without and with cohesion;
+//   capture: a bead at rest just above the floor, within and beyond the cohesion's range;
+//   roll:    a bead rolling to a stop under rolling resistance.
+#include "custom_laws.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 
-struct CohesiveHooke {
-  static constexpr std::string_view name = "cohesive_hooke";
-  static constexpr bool is_cohesive = true;  // read by granule::law_traits
-  double stiffness = 2.0e4;                  // kn [N/m]
-  double surface_energy = 0.0;               // w [J/m^2]
-
-  struct Params {
-    double zeta;  // damping ratio from e
-  };
-  Params make_params(const granule::MaterialPair& mp) const {
-    const double l = std::log(mp.pair.restitution);
-    return {-l / std::sqrt(l * l + granule::pi * granule::pi)};
-  }
-
-  template <class T>
-  granule::NormalForce<T> force(const granule::ContactGeometry<T>& g, const Params& p) const {
-    // the library's vocabulary by using-declarations: a using-directive would make
-    // granule::sqrt(double) ambiguous with the C library's ::sqrt
-    using granule::sqrt_nonneg;
-    const T gamma_n = 2.0 * p.zeta * sqrt_nonneg(stiffness * g.m_eff);
-    const T pull_off = 1.5 * granule::pi * surface_energy * g.r_eff;
-    const T elastic = stiffness * g.overlap - pull_off;
-    return {.total = elastic - gamma_n * g.normal_velocity, .elastic = elastic, .kn = stiffness,
-            .kt = stiffness, .gamma_n = gamma_n, .gamma_t = gamma_n};
-  }
-};
-static_assert(granule::NormalLaw<CohesiveHooke>, "CohesiveHooke must model granule::NormalLaw");
-static_assert(granule::law_traits<CohesiveHooke>::is_cohesive);
-
-// Per contact, with w_t = w_rel - (w_rel.n) n the rolling part of the relative angular velocity:
-//   M += k_r w_t dt          (not in the set-up force pass: ContactGeometry::update_history)
-//   if |M| > mu_r R* |F_n|:  M *= mu_r R* |F_n| / |M|     (the slider)
-//   torque on i = -M, on j = +M (Contact applies the sign for j).
-// The state M is a template on T (State<T>) of Vec3T<T>: stored as State<double>, held for a
-// batch of contacts as State<simd::Batch>. The cap is tested on squares and applied by one
-// rsqrt, with select() in place of an `if` on T values.
-struct SpringRolling {
-  static constexpr std::string_view name = "spring_rolling";
-  double stiffness = 2.0e4;  // k [N/m]: k_r = k R*^2 [N m/rad]
-
-  struct Params {
-    double rolling;  // mu_r [-]
-  };
-  template <class T>
-  struct State {
-    granule::Vec3T<T> torque = granule::Vec3T<T>::Zero();  // spring torque M [N m]
-  };
-  using History = State<double>;
-  Params make_params(const granule::MaterialPair& mp) const { return {mp.pair.rolling}; }
-
-  template <class T>
-  granule::Vec3T<T> torque(const granule::ContactGeometry<T>& g, const Params& p,
-                           const granule::NormalForce<T>& fn, State<T>& h) const {
-    using granule::abs, granule::rsqrt, granule::select;
-    const granule::Vec3T<T>& w = g.relative_angular_velocity;
-    granule::Vec3T<T>& m = h.torque;
-    if (g.update_history) m += (stiffness * g.dt * g.r_eff * g.r_eff) * (w - w.dot(g.normal) * g.normal);
-    const T mag2 = m.squaredNorm();
-    const T cap = p.rolling * g.r_eff * abs(fn.total);
-    const auto over = mag2 > cap * cap;  // then mag2 > 0
-    m *= select(over, cap * rsqrt(select(over, mag2, T(1.0))), T(1.0));
-    return -m;
-  }
-};
-static_assert(granule::RollingLaw<SpringRolling>);
-
-using Model = granule::Contact<CohesiveHooke, granule::Mindlin, SpringRolling>;
-// runs batched: a compile-time requirement, with the library's sentence if a law breaks it
-static_assert(granule::check_batched_model<Model>());
-static_assert(granule::InterleavedContactModel<Model>);
+using Model = user::CohesiveModel;
 
 // A glass bead of radius 1 mm over a glass floor (restitution 0.3, mu_s 0.3, mu_r as given).
 struct Bead {
+  static constexpr double cohesion_gap = 2e-5;  // s_c [m]
   // The Rayleigh-time check assumes Hertzian stiffness from Young's modulus; these laws' linear
   // springs (contact period 2 pi sqrt(m/kn) = 0.14 ms) are resolved by dt = 1 us, so silence it.
   granule::Simulation<Model, granule::VelocityVerlet, granule::VerletList<granule::CellGrid>> sim;
   granule::ParticleId p;
-  Bead(const Model& model, double rolling, const granule::Vec3& x, const granule::Vec3& v, const granule::Vec3& w)
-      : sim({.dt = 1e-6, .gravity = {0, 0, -9.81}, .timestep_warning = false}, model) {
+  Bead(double surface_energy, double rolling, const granule::Vec3& x, const granule::Vec3& v, const granule::Vec3& w,
+       double gravity = 9.81)
+      : sim({.dt = 1e-6, .gravity = {0, 0, -gravity}, .timestep_warning = false}) {
     const granule::MaterialId glass = sim.add_material({.young = 63e9, .poisson = 0.2, .density = 2500});
-    sim.set_pair(glass, glass, {.restitution = 0.3, .sliding = 0.3, .rolling = rolling});
+    // the stock laws' three constants, and the cohesive law's own two (named pair properties)
+    sim.set_pair(glass, glass,
+                 granule::PairProperties{.restitution = 0.3, .sliding = 0.3, .rolling = rolling}
+                     .set("surface_energy", surface_energy)
+                     .set("cohesion_gap", cohesion_gap));
     sim.add_wall(granule::Plane{{0, 0, 0}, {0, 0, 1}}, glass);
     p = sim.add_particle({.position = x, .velocity = v, .angular_velocity = w, .radius = 1e-3, .material = glass});
   }
@@ -108,8 +37,8 @@ struct Bead {
 
 // Drops the bead onto the floor at 0.05 m/s and reports whether it rebounds or is caught by the
 // cohesive well.
-void drop(const char* label, const Model& model) {
-  Bead b(model, 0.01, {0, 0, 1.0005e-3}, {0, 0, -0.05}, {0, 0, 0});
+void drop(const char* label, double surface_energy) {
+  Bead b(surface_energy, 0.01, {0, 0, 1.0005e-3}, {0, 0, -0.05}, {0, 0, 0});
   double rebound = 0.0;  // largest upward speed while clear of the floor
   for (int k = 0; k < 5000; ++k) {
     b.sim.step();
@@ -126,11 +55,11 @@ void drop(const char* label, const Model& model) {
 // pull-off force included in the balance), so the bead decelerates uniformly at a = 5/7 mu_r g
 // (I = 2/5 m R^2 rolling without slip) and stops after v^2 / (2 a) = 7 v^2 / (10 mu_r g). The
 // spring reaches the cap within mu_r m g / (k R) = 5e-7 rad of rolling.
-void roll(const Model& model) {
-  const double v = 0.02, r = 1e-3, mu_r = 0.1, g = 9.81, kn = model.normal.stiffness;
+void roll(double surface_energy) {
+  const double v = 0.02, r = 1e-3, mu_r = 0.1, g = 9.81, kn = user::CohesiveHooke{}.stiffness;
   const double m = 2500 * 4.0 / 3.0 * granule::pi * r * r * r;
-  const double f_c = 1.5 * granule::pi * model.normal.surface_energy * r;
-  Bead b(model, mu_r, {0, 0, r - (m * g + f_c) / kn}, {v, 0, 0}, {0, v / r, 0});  // at rest in z
+  const double f_c = 1.5 * granule::pi * surface_energy * r;
+  Bead b(surface_energy, mu_r, {0, 0, r - (m * g + f_c) / kn}, {v, 0, 0}, {0, v / r, 0});  // at rest in z
   while (b.sim.velocity(b.p).x() > 0 && b.sim.steps() < 100000) b.sim.step();
   const double a = 5.0 / 7.0 * mu_r * g;
   std::printf("%-24s stops after %.3f mm in %.2f ms (uniform deceleration 5/7 mu_r g: %.3f mm in %.2f ms) "
@@ -139,12 +68,24 @@ void roll(const Model& model) {
               1e3 * v / a, b.kernel());
 }
 
+// Places the bead at rest a gap above the floor, without gravity, and reports where it is after
+// 1 ms: within the cohesion's range the pull-off force F_c draws it to the floor (it arrives
+// after sqrt(2 gap m / F_c) = 0.09 ms from half the range), beyond it nothing acts.
+void capture(double gap, double surface_energy) {
+  Bead b(surface_energy, 0.01, {0, 0, 1e-3 + gap}, {0, 0, 0}, {0, 0, 0}, 0.0);
+  b.sim.run(1000);
+  std::printf("%-24s gap %.1f um (range %.0f um): after 1 ms gap %.2f um, %zu contact(s) (%s kernel)\n",
+              "capture, w = 5 J/m^2:", 1e6 * gap, 1e6 * Bead::cohesion_gap,
+              1e6 * (b.sim.position(b.p).z() - b.sim.radius(b.p)), b.sim.wall_contact_count(), b.kernel());
+}
+
 int main() {
-  drop("linear, no cohesion:", Model{});
+  drop("linear, no cohesion:", 0.0);
   // With w = 5 J/m^2 the pull-off force (24 mN on R* = 1 mm) makes a well of depth
-  // F_c^2 / (2 kn) = 1.4e-8 J, about the impact energy (1.3e-8 J); the damping of the first
-  // half-oscillation then leaves too little energy to climb out: the bead sticks to the floor.
-  const Model cohesive{{.surface_energy = 5.0}};
-  drop("linear, w = 5 J/m^2:", cohesive);
-  roll(cohesive);
+  // F_c^2 / (2 kn) + F_c s_c = 4.9e-7 J, far above the impact energy (1.3e-8 J): the bead
+  // sticks to the floor.
+  drop("linear, w = 5 J/m^2:", 5.0);
+  capture(0.5 * Bead::cohesion_gap, 5.0);
+  capture(1.5 * Bead::cohesion_gap, 5.0);
+  roll(5.0);
 }

@@ -2,8 +2,8 @@
 #   granule_unit        formulas, geometry, containers, searches (fast)
 #   granule_validation  physics against analytic theory (Chung & Ooi 2011, Hertz, impulse theory)
 #   granule_extension   user-defined policies written outside include/
-# plus compile_fail/ (broken user laws must fail with the library's message) and package/
-# (install + find_package consumer). Tests are optimised with asserts on: physics runs under an
+# plus layers/ (no header includes a higher layer), compile_fail/ (broken user laws must fail
+# with the library's message) and package/ (install + find_package consumer). Tests are optimised with asserts on: physics runs under an
 # unoptimised Eigen would be slow.
 find_package(doctest REQUIRED)
 include(${doctest_DIR}/doctest.cmake)
@@ -40,6 +40,28 @@ foreach(t ${GRANULE_SANITIZE_TESTS})
 endforeach()
 add_executable(granule_sanitize EXCLUDE_FROM_ALL ${_san_sources})
 target_link_libraries(granule_sanitize PRIVATE granule_test_main)
+
+# The native build (.ci/native-fast-paths.sh, -march=native) compiles only what exercises the
+# ISA-specific paths (AVX-512 narrow phase, gathers, state transposes, transposed accumulation,
+# divider-free roots): these unit files and the whole extension suite (user laws batched).
+set(GRANULE_NATIVE_TESTS test_batched_laws test_checkpoint test_contact_store test_fast_math
+    test_fast_paths test_near_list test_neighbour test_parallel test_reliability)
+set(_native_sources)
+foreach(t ${GRANULE_NATIVE_TESTS})
+  list(APPEND _native_sources ${CMAKE_CURRENT_SOURCE_DIR}/unit/${t}.cpp)
+endforeach()
+file(GLOB _extension_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/extension/*.cpp)
+add_executable(granule_native EXCLUDE_FROM_ALL ${_native_sources} ${_extension_sources})
+target_link_libraries(granule_native PRIVATE granule_test_main)
+
+# The headers' layers (tests/layers/check_layers.py): no header includes a higher layer.
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME "layers: no upward includes"
+           COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/layers/check_layers.py
+                   ${PROJECT_SOURCE_DIR}/include)
+  set_tests_properties("layers: no upward includes" PROPERTIES LABELS unit)
+endif()
 
 add_subdirectory(compile_fail)
 add_subdirectory(package)

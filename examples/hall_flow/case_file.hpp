@@ -347,7 +347,7 @@ inline HallCase preset(std::string_view name, const std::string& data_dir = "") 
   c.preset = std::string(name);
   c.stl_dir = (data_dir.empty() ? std::string("data") : data_dir) + "/geom";
   if (name == "liggghts-hall-small") {
-    // shared/anchors/hall-small: the very same 12 000 starting spheres, 9 mm orifice, 5 classes.
+    // the LIGGGHTS 3.8 hall-small reference case: the very same 12 000 starting spheres, 9 mm orifice, 5 classes.
     c.cloud_file = (data_dir.empty() ? std::string("data") : data_dir) + "/cloud12k.txt";
     c.particles = 12000;
     c.hall_orifice_m = 2.5e-3;  // the anchor maps to D = 2.5 mm

@@ -33,7 +33,7 @@ std::string key_table() {
     s += line;
   }
   s += "Presets: default (4000 particles, minutes), paper (30 k, x10 particles, dt 1e-6 s),\n"
-       "  liggghts-hall-small (the shared/anchors/hall-small case, 12 000 particles).\n"
+       "  liggghts-hall-small (the LIGGGHTS 3.8 hall-small reference case, 12 000 particles).\n"
        "Exit status: 0 success, 2 bad input, 3 clogged (outputs written), 1 other failure.\n";
   return s;
 }

@@ -11,21 +11,21 @@
 #include <granule/core/materials.hpp>
 #include <granule/core/pair_table.hpp>
 #include <granule/core/particles.hpp>
-#include <granule/core/simulation.hpp>
+#include <granule/sim/simulation.hpp>
 #include <granule/core/timestep.hpp>
 #include <granule/core/types.hpp>
 
 #include <granule/contact/cdt.hpp>
 #include <granule/contact/contact.hpp>
 #include <granule/contact/epsd.hpp>
-#include <granule/contact/geometry.hpp>
+#include <granule/core/contact_geometry.hpp>
 #include <granule/contact/hertz.hpp>
 #include <granule/contact/hooke.hpp>
 #include <granule/contact/mindlin.hpp>
-#include <granule/contact/mixing.hpp>
+#include <granule/core/mixing.hpp>
 #include <granule/contact/no_friction.hpp>
 #include <granule/contact/no_rolling.hpp>
-#include <granule/contact/results.hpp>
+#include <granule/core/contact_results.hpp>
 
 #include <granule/integrate/symplectic_euler.hpp>
 #include <granule/integrate/velocity_verlet.hpp>

@@ -22,7 +22,7 @@
 // spins), so that the kernel evaluates full batches of simd::width contacts; the laws count
 // their evaluations per number type, which shows every contact-step ran in batched lanes.
 // The same run with Config::kernel = KernelPolicy::scalar gives the same trajectory to
-// round-off: the batched reciprocal roots are within a few ulps (contact/math.hpp) and the
+// round-off: the batched reciprocal roots are within a few ulps (core/math.hpp) and the
 // collisions are not chaotic (linear springs), so positions (to the distance travelled),
 // velocities and spins agree to ~1e-12 relative; 1e-10 is asserted, where a lane mix-up or a
 // lost state is off by O(1).

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // Angle of repose (analysis/angle_of_repose.hpp) on synthetic heaps of known angle: the method of
-// shared/anchors/hall-small/README.md must return the cone angle to 0.5 deg (the acceptance
+// the hall-small reference case, examples/hall_flow/README.md must return the cone angle to 0.5 deg (the acceptance
 // tolerance of issue 3), and min/max must bracket the sectors of an asymmetric heap.
 #include <doctest/doctest.h>
 

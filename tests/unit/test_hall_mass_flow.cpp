@@ -62,7 +62,7 @@ TEST_CASE("steady rate of an exactly linear record is its slope") {
 }
 
 TEST_CASE("steady rate of the LIGGGHTS hall-small record matches an independent fit") {
-  // shared/anchors/hall-small/liggghts_flow_mu0.5_mur0.5.txt (copied to examples/hall_flow/data):
+  // the LIGGGHTS 3.8 hall-small reference run's flow record (examples/hall_flow/data/liggghts_flow_mu0.5_mur0.5.txt):
   // numpy.polyfit over the samples with 0.2 M <= m <= 0.8 M gives 36.6688 g/s from 158 samples
   // (computed once with /usr/bin/python3, numpy 1.24). Same data and rule: agreement to 1e-5.
   const std::string dir = std::string(__FILE__).substr(0, std::string(__FILE__).rfind('/'));

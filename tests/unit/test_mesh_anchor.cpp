@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// The anchor's STL funnel and plug (../shared/anchors/hall-small/geom/) against the analytic
+// The anchor's STL funnel and plug (examples/hall_flow/data/geom/, from the LIGGGHTS 3.8 hall-small reference case) against the analytic
 // ConeFrustum + Cylinder + Disk of the same geometry (hall-small/README.md): same contacts
 // for sample spheres on the cone, the cylinder, the concave cone-cylinder junction, the orifice
 // rim and the plug.

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// Effective properties and the restitution damping parameter (contact/mixing.hpp).
+// Effective properties and the restitution damping parameter (core/mixing.hpp).
 #include <granule/granule.hpp>
 
 #include <doctest/doctest.h>

@@ -142,7 +142,7 @@ TEST_CASE("bad STL files give an InputError naming the problem") {
 }
 
 TEST_CASE("the anchor's funnel.stl and plug.stl read with their documented extent") {
-  // ../shared/anchors/hall-small/README.md: cone from r 4.5 mm at z = 0 to r 14 mm at
+  // the hall-small reference case (examples/hall_flow/README.md): cone from r 4.5 mm at z = 0 to r 14 mm at
   // z = 16.454 mm, then a cylinder to z = 24.454 mm; plug: disc of radius 5.5 mm at z = 0.
   const std::string dir = std::string(GRANULE_TEST_DATA_DIR) + "/geom/";  // copies of the anchor's
   REQUIRE(std::filesystem::exists(dir + "funnel.stl"));

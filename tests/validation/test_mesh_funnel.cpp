@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // A short Hall-funnel discharge through the anchor's STL funnel and plug
-// (../shared/anchors/hall-small/geom/funnel.stl, plug.stl) against the same discharge through
+// (examples/hall_flow/data/geom/funnel.stl, plug.stl: the LIGGGHTS 3.8 hall-small reference case's) against the same discharge through
 // the analytic ConeFrustum + Cylinder + Disk of hall-small/README.md: the flow rates agree
 // within their run-to-run spread. Reduced case: a few hundred 1 mm spheres, the anchor's
 // material and contact model (Hertz limitForce on, Mindlin, CDT; mu 0.5, mu_r 0.5, e 0.3),

@@ -2,7 +2,7 @@
 // A polydisperse pile (radii 0.25 .. 1.5 mm, a 1:6 ratio as the reference powder) poured into a
 // Cylinder standing on a floor Plane settles: no particle ends up outside the walls, and the
 // kinetic energy decays by orders of magnitude. Contact model and material as the LIGGGHTS
-// reference cases (/work/shared/anchors/README.md: Hertz + history + CDT, limitForce on,
+// reference cases (the LIGGGHTS 3.8 reference runs, bench/data/README.md: Hertz + history + CDT, limitForce on,
 // E = 1e7 Pa, nu = 0.267, rho = 7980, e = 0.3, mu_s = 0.5, mu_r = 0.5, dt = 5e-6 s).
 // Criteria: containment is checked for every particle against the analytic wall positions with
 // an allowance of 10% of its radius for elastic overlap (the settled overlap under this load is

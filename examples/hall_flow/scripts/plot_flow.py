@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Flow curves in the style of the reference paper's Fig. 8 (A cumulative mass, B mass flow rate,
 C cumulative count, D number flow rate) from one or more hall_flow output directories, optionally
-with a LIGGGHTS flow record ('time mass_out n_out n_in', as shared/anchors/hall-small) overlaid.
+with a LIGGGHTS flow record ('time mass_out n_out n_in', as the LIGGGHTS 3.8 hall-small reference case) overlaid.
 Time is counted from the plug removal.
   /usr/bin/python3 plot_flow.py OUT1 [OUT2 ...] [--label L1 ...] [--liggghts FILE] -o flow.png"""
 import argparse

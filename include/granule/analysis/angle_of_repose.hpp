@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 #pragma once
 // Angle of repose of a heap of spheres on a horizontal plate, by the method of the hall-small
-// anchor (shared/anchors/hall-small/README.md):
+// anchor (the hall-small reference case, examples/hall_flow/README.md):
 //   heap axis = median (x, y) of the heap particles; polar grid of `sectors` equal angular
 //   sectors x radial bins of width `bin` around it; surface height of a cell = max(z + r) - z_plate
 //   over its particles; foot radius = centre of the first radial bin whose median cell height

@@ -10,9 +10,9 @@
 // a wall; ContactGeometry::rolling_radius). tau = 0 when w_rel = 0. No history.
 // A heap under CDT never comes exactly to rest (the torque does not vanish at w_rel -> 0);
 // EPSD-type laws with a History fit the same RollingLaw interface.
-#include <granule/contact/geometry.hpp>
-#include <granule/contact/math.hpp>
-#include <granule/contact/results.hpp>
+#include <granule/core/contact_geometry.hpp>
+#include <granule/core/math.hpp>
+#include <granule/core/contact_results.hpp>
 #include <granule/core/materials.hpp>
 
 #include <cmath>
@@ -29,7 +29,7 @@ struct Cdt {
   };
   Params make_params(const MaterialPair& mp) const { return {mp.pair.rolling}; }
 
-  /// One body for every number type T (contact/math.hpp): scale = mu_r kn dn R_r / |w_rel|
+  /// One body for every number type T (core/math.hpp): scale = mu_r kn dn R_r / |w_rel|
   /// with 1/|w_rel| as one rsqrt of |w_rel|^2.
   template <class T>
   Vec3T<T> torque(const ContactGeometry<T>& g, const Params& p, const NormalForce<T>& fn,

@@ -9,11 +9,12 @@
 // (the contact point lies at -arm_i n from i's centre and at +arm_j n from j's; j receives -force).
 // evaluate() is a template on the number type: the scalar reference (double) and the batched
 // kernel (simd::Batch, simd::Pack<N>) run this one composition.
-#include <granule/contact/geometry.hpp>
-#include <granule/contact/results.hpp>
+#include <granule/core/contact_geometry.hpp>
+#include <granule/core/contact_results.hpp>
 #include <granule/core/concepts.hpp>
 #include <granule/core/materials.hpp>
 
+#include <algorithm>
 #include <string>
 #include <type_traits>
 
@@ -30,6 +31,20 @@ template <int Slot>
 struct UnusedSlot {};
 template <int Slot, class H>
 using slot_t = std::conditional_t<std::is_empty_v<H>, UnusedSlot<Slot>, H>;
+template <class S, class W>
+concept writes_itself = requires(const S& s, W& w) { s.write_state(w); };
+template <class S, class R>
+concept reads_itself = requires(S& s, R& r) { s.read_state(r); };
+template <class W, class S>
+void write_slot(W& w, const S& s) {
+  if constexpr (writes_itself<S, W>) s.write_state(w);
+  else if constexpr (!std::is_empty_v<S>) w.put(s);
+}
+template <class R, class S>
+void read_slot(R& r, S& s) {
+  if constexpr (reads_itself<S, R>) s.read_state(r);
+  else if constexpr (!std::is_empty_v<S>) r.get(s);
+}
 /// The law's history: the stored one, or a scratch object for a slot without state.
 template <class H, class S>
 H& slot_ref(S& stored, H& scratch) {
@@ -61,6 +76,21 @@ struct Contact {
     [[no_unique_address]] detail::slot_t<0, state_t<Normal, B>> n{};
     [[no_unique_address]] detail::slot_t<1, state_t<Tangential, B>> t{};
     [[no_unique_address]] detail::slot_t<2, state_t<Rolling, B>> r{};
+
+    /// Checkpoints of a composition with a law whose history serialises itself (heap data:
+    /// write_state / read_state): that slot through its own functions, the others by their bytes.
+    template <class W>
+      requires(detail::writes_itself<decltype(n), W> || detail::writes_itself<decltype(t), W> ||
+               detail::writes_itself<decltype(r), W>)
+    void write_state(W& w) const {
+      detail::write_slot(w, n), detail::write_slot(w, t), detail::write_slot(w, r);
+    }
+    template <class R>
+      requires(detail::reads_itself<decltype(n), R> || detail::reads_itself<decltype(t), R> ||
+               detail::reads_itself<decltype(r), R>)
+    void read_state(R& rd) {
+      detail::read_slot(rd, n), detail::read_slot(rd, t), detail::read_slot(rd, r);
+    }
   };
   using History = State<double>;
 
@@ -72,6 +102,17 @@ struct Contact {
 
   Params make_params(const MaterialPair& mp) const {
     return {normal.make_params(mp), tangential.make_params(mp), rolling.make_params(mp)};
+  }
+
+  /// The largest gap at which the laws act [m] (their range(); RangedLaw), when any law has one.
+  double range(const Params& p) const
+    requires(RangedLaw<Normal> || RangedLaw<Tangential> || RangedLaw<Rolling>)
+  {
+    double r = 0.0;
+    if constexpr (RangedLaw<Normal>) r = std::max(r, static_cast<double>(normal.range(p.n)));
+    if constexpr (RangedLaw<Tangential>) r = std::max(r, static_cast<double>(tangential.range(p.t)));
+    if constexpr (RangedLaw<Rolling>) r = std::max(r, static_cast<double>(rolling.range(p.r)));
+    return r;
   }
 
   static std::string name() {

@@ -20,9 +20,9 @@
 // LIGGGHTS). History: M_old, the spring torque [N m]; it starts at zero with each new contact.
 // In the set-up force pass the increment is applied and not stored (LIGGGHTS epsd2 with
 // shearupdate = 0; the pass discards what the laws write to their state).
-#include <granule/contact/geometry.hpp>
-#include <granule/contact/math.hpp>
-#include <granule/contact/results.hpp>
+#include <granule/core/contact_geometry.hpp>
+#include <granule/core/math.hpp>
+#include <granule/core/contact_results.hpp>
 #include <granule/core/materials.hpp>
 
 #include <cmath>
@@ -44,7 +44,7 @@ struct Epsd {
   using History = State<double>;
   Params make_params(const MaterialPair& mp) const { return {mp.pair.rolling}; }
 
-  /// One body for every number type T (contact/math.hpp); the cap test on squares and the
+  /// One body for every number type T (core/math.hpp); the cap test on squares and the
   /// rescaling by one rsqrt.
   template <class T>
   Vec3T<T> torque(const ContactGeometry<T>& g, const Params& p, const NormalForce<T>& fn,

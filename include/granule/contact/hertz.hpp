@@ -11,10 +11,10 @@
 // end of a contact; limit_force = true clips it at zero (`limitForce on`).
 // References: Tsuji, Tanaka, Ishida (1992) Powder Technol. 71:239, doi:10.1016/0032-5910(92)88030-L;
 // Johnson (1985) Contact Mechanics; Di Renzo & Di Maio (2004) Chem. Eng. Sci. 59:525.
-#include <granule/contact/geometry.hpp>
-#include <granule/contact/math.hpp>
-#include <granule/contact/mixing.hpp>
-#include <granule/contact/results.hpp>
+#include <granule/core/contact_geometry.hpp>
+#include <granule/core/math.hpp>
+#include <granule/core/mixing.hpp>
+#include <granule/core/contact_results.hpp>
 #include <granule/core/materials.hpp>
 
 #include <cmath>
@@ -37,7 +37,7 @@ struct Hertz {
             restitution_beta(mp.pair.restitution)};
   }
 
-  /// One body for every number type T (contact/math.hpp). sqrt(St m*) is taken as
+  /// One body for every number type T (core/math.hpp). sqrt(St m*) is taken as
   /// sqrt(4 G*/E*) sqrt(Sn m*) (St / Sn = 4 G*/E*): one root fewer per contact.
   template <class T>
   NormalForce<T> force(const ContactGeometry<T>& g, const Params& p) const {

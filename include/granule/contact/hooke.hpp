@@ -9,10 +9,10 @@
 // Tangential law inputs as LIGGGHTS: kt = kn, gamma_t = gamma_n (0 with tangential_damping off).
 // For a linear spring-dashpot the restitution is exactly e = exp(-pi zeta / sqrt(1 - zeta^2))
 // with zeta = gamma_n / (2 sqrt(m* kn)), which the formula above inverts.
-#include <granule/contact/geometry.hpp>
-#include <granule/contact/math.hpp>
-#include <granule/contact/mixing.hpp>
-#include <granule/contact/results.hpp>
+#include <granule/core/contact_geometry.hpp>
+#include <granule/core/math.hpp>
+#include <granule/core/mixing.hpp>
+#include <granule/core/contact_results.hpp>
 #include <granule/core/materials.hpp>
 
 #include <cmath>
@@ -36,7 +36,7 @@ struct Hooke {
     return {effective_young(mp.a, mp.b), damp};
   }
 
-  /// One body for every number type T (contact/math.hpp).
+  /// One body for every number type T (core/math.hpp).
   template <class T>
   NormalForce<T> force(const ContactGeometry<T>& g, const Params& p) const {
     const T sqrt_r = sqrt_nonneg(g.r_eff);

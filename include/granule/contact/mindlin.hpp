@@ -13,9 +13,9 @@
 // when sticking) decides oblique-impact rebounds: it is kept exactly. The torque F_t produces on
 // each body uses the lever arm r - dn/2 (see Contact).
 // History: s, the elastic tangential displacement [m], in the frame of the pair (i, j).
-#include <granule/contact/geometry.hpp>
-#include <granule/contact/math.hpp>
-#include <granule/contact/results.hpp>
+#include <granule/core/contact_geometry.hpp>
+#include <granule/core/math.hpp>
+#include <granule/core/contact_results.hpp>
 #include <granule/core/materials.hpp>
 
 #include <cmath>
@@ -37,7 +37,7 @@ struct Mindlin {
   using History = State<double>;
   Params make_params(const MaterialPair& mp) const { return {mp.pair.sliding}; }
 
-  /// One body for every number type T (contact/math.hpp). |F_shear| > F_friction is compared
+  /// One body for every number type T (core/math.hpp). |F_shear| > F_friction is compared
   /// as squares, and F_friction / |F_shear| is one rsqrt of (kt |s|)^2: one dependent root and
   /// division fewer than sqrt, then divide.
   template <class T>

@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: MIT
 #pragma once
 // NoFriction: the tangential law of frictionless spheres (F_t = 0).
-#include <granule/contact/geometry.hpp>
-#include <granule/contact/results.hpp>
+#include <granule/core/contact_geometry.hpp>
+#include <granule/core/contact_results.hpp>
 #include <granule/core/materials.hpp>
 
 #include <string_view>

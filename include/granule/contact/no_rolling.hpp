@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: MIT
 #pragma once
 // NoRolling: no rolling resistance torque.
-#include <granule/contact/geometry.hpp>
-#include <granule/contact/results.hpp>
+#include <granule/core/contact_geometry.hpp>
+#include <granule/core/contact_results.hpp>
 #include <granule/core/materials.hpp>
 
 #include <string_view>

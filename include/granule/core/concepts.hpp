@@ -4,9 +4,9 @@
 // (used to constrain) composed of small concepts with one requirement each; every umbrella has a
 // check_*<T>() that static_asserts the small ones with a sentence saying what to write, because
 // g++ reports a failed disjunction or conditional concept with no useful detail.
-#include <granule/contact/geometry.hpp>
-#include <granule/contact/math.hpp>
-#include <granule/contact/results.hpp>
+#include <granule/core/contact_geometry.hpp>
+#include <granule/core/contact_results.hpp>
+#include <granule/core/math.hpp>
 #include <granule/core/fused_drift.hpp>
 #include <granule/core/materials.hpp>
 #include <granule/core/particles.hpp>
@@ -60,7 +60,7 @@ concept ContactHistory = std::semiregular<H>;
 // A law runs with number type T (double, simd::Batch, simd::Pack<N>) when its force() or
 // torque() accepts ContactGeometry<T> and, if it keeps state, its State<T>. Only the
 // declaration is checked: a law declared for every T must compile for every T, which it does
-// when its body keeps to the vocabulary of contact/math.hpp.
+// when its body keeps to the vocabulary of core/math.hpp.
 namespace detail {
 template <class H>
 inline constexpr bool is_batchless_state = false;
@@ -400,6 +400,25 @@ concept SkinnedSearch = requires(const S& s) {
 /// A search with a thread count of its own (`int threads`): Simulation sets it to its own.
 template <class S>
 concept ThreadedSearch = requires(S& s) { s.threads = 1; };
+
+/// A law that acts before touch, up to a gap of range(params) [m] (a cohesive bridge, a JKR
+/// neck): `double range(const Params&) const`, >= 0. The model's range (the largest of its
+/// laws') widens the narrow phase (contacts are the pairs with gap < range, their overlap
+/// negative), the near lists, the searches' cut-off (ReachAwareSearch) and the wall tests.
+template <class L>
+concept RangedLaw = requires(const L& law, const typename L::Params& p) {
+  { law.range(p) } -> std::convertible_to<double>;
+};
+/// A contact model with a range (Contact<N, T, R> has one when any of its laws has).
+template <class M>
+concept RangedContactModel = requires(const M& m, const typename M::Params& p) {
+  { m.range(p) } -> std::convertible_to<double>;
+};
+/// A search that finds the pairs up to a gap `reach` [m] beyond touch (`double reach`): Simulation
+/// sets it to the model's range. The stock searches have it: BruteForce and CellGrid build their
+/// list with it; VerletList rebuilds when a particle has moved (skin - reach)/2.
+template <class S>
+concept ReachAwareSearch = requires(S& s) { s.reach = 0.0; };
 
 /// A policy (search, wall) that checkpoints its state: `write_state(W&)` / `read_state(R&)`
 /// with the checkpoint's writer and reader (put/put_vector, get/get_vector of plain values).

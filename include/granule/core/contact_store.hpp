@@ -21,6 +21,38 @@
 
 namespace granule {
 
+namespace detail {
+/// A contact history with its own serialisation (one holding heap data: std::vector, strings):
+/// `template <class W> void write_state(W&) const` and `template <class R> void read_state(R&)`
+/// with the checkpoint's writer and reader (put/get, put_vector/get_vector). Others are stored
+/// bytewise (they must then be trivially copyable or a State of numbers: io/checkpoint.hpp).
+template <class H, class W, class R>
+concept SelfSerialisingHistory = requires(const H& ch, H& h, W& w, R& r) {
+  ch.write_state(w);
+  h.read_state(r);
+};
+template <class W, class H, class A>
+void write_histories(W& w, const std::vector<H, A>& v) {
+  if constexpr (requires(const H& h) { h.write_state(w); }) {
+    w.template put<std::uint64_t>(v.size());
+    for (const H& h : v) h.write_state(w);
+  } else {
+    w.put_vector(v);
+  }
+}
+template <class R, class H, class A>
+void read_histories(R& r, std::vector<H, A>& v) {
+  if constexpr (requires(H& h) { h.read_state(r); }) {
+    const auto n = r.template get<std::uint64_t>();
+    if (n > r.remaining()) throw Error("checkpoint: truncated (more contact histories than bytes)");
+    v.assign(static_cast<std::size_t>(n), H{});
+    for (H& h : v) h.read_state(r);
+  } else {
+    r.get_vector(v);
+  }
+}
+}  // namespace detail
+
 template <class H>
 class PairContactStore {
  public:
@@ -34,8 +66,7 @@ class PairContactStore {
   };
 
   /// Transfers history to a new pair list: the active entries go into an open-addressing hash
-  /// table keyed by the pair's ids, each new pair looks its key up (expected O(1); a sort and a
-  /// binary search per pair before, measured slower at list builds).
+  /// table keyed by the pair's ids, each new pair looks its key up (expected O(1)).
   void remap(std::span<const PairIndex> pairs, const ParticleStore& ps) {
     saved_.clear();
     for (std::size_t k = 0; k < keys_.size(); ++k)
@@ -110,7 +141,7 @@ class PairContactStore {
   template <class W>
   void write_state(W& w) const {
     w.put_vector(keys_);
-    w.put_vector(hist_);
+    detail::write_histories(w, hist_);
     std::vector<std::uint8_t> active(stamp_.size());  // the file keeps a flag per pair
     for (std::size_t k = 0; k < stamp_.size(); ++k) active[k] = this->active(k) ? 1 : 0;
     w.put_vector(active);
@@ -118,7 +149,7 @@ class PairContactStore {
   template <class R>
   void read_state(R& r) {
     r.get_vector(keys_);
-    r.get_vector(hist_);
+    detail::read_histories(r, hist_);
     std::vector<std::uint8_t> active;
     r.get_vector(active);
     if (hist_.size() != keys_.size() || active.size() != keys_.size())

@@ -4,8 +4,13 @@
 #include <granule/core/error.hpp>
 #include <granule/core/types.hpp>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <iterator>
 #include <optional>
+#include <string>
+#include <string_view>
 #include <vector>
 
 namespace granule {
@@ -17,11 +22,52 @@ struct Material {
   double density = 0.0;  ///< density rho [kg/m^3]
 };
 
-/// Contact properties of one pair of materials.
+/// A named per-pair constant of a law beyond the stock three (PairProperties::set): a key of at
+/// most 23 characters and its value.
+struct PairValue {
+  char key[24] = {};
+  double value = 0.0;
+};
+
+/// Contact properties of one pair of materials: the stock laws' three (restitution, sliding,
+/// rolling) and up to eight named constants of other laws (a user law's cohesion energy, a
+/// bridge volume, ...), which its make_params reads with get() or get_or(). For example
+///   sim.set_pair(a, b, PairProperties{.restitution = 0.5}.set("surface_energy", 0.1));
+/// Plain numbers and characters (checkpoints store and compare them bytewise).
 struct PairProperties {
   double restitution = 1.0;  ///< normal coefficient of restitution e [-], in (0, 1]
   double sliding = 0.0;      ///< Coulomb sliding friction mu_s [-], >= 0
   double rolling = 0.0;      ///< rolling friction mu_r [-], >= 0
+  std::array<PairValue, 8> extra{};  ///< named constants, in the order set (empty keys unused)
+
+  /// Sets the constant `key` (replacing its value if set). Throws InputError for an empty key,
+  /// one longer than 23 characters, a ninth key or a non-finite value.
+  PairProperties& set(std::string_view key, double value) {
+    if (key.empty() || key.size() >= sizeof(PairValue::key))
+      throw InputError("pair property", std::string(key), "a key needs 1 to 23 characters");
+    if (!std::isfinite(value)) throw InputError(std::string(key), detail::to_text(value), "must be finite");
+    for (PairValue& e : extra)
+      if (e.key[0] == '\0' || key == e.key) {
+        std::fill(std::begin(e.key), std::end(e.key), '\0');
+        std::copy(key.begin(), key.end(), e.key);
+        e.value = value;
+        return *this;
+      }
+    throw InputError("pair property", std::string(key), "at most 8 named pair properties");
+  }
+  /// The constant `key`, if set.
+  std::optional<double> find(std::string_view key) const {
+    for (const PairValue& e : extra)
+      if (e.key[0] != '\0' && key == e.key) return e.value;
+    return std::nullopt;
+  }
+  /// The constant `key`; an InputError naming it when it was not set.
+  double get(std::string_view key) const {
+    if (const auto v = find(key)) return *v;
+    throw InputError("pair property", std::string(key),
+                     "not set for this material pair: set_pair(a, b, PairProperties{...}.set(key, value))");
+  }
+  double get_or(std::string_view key, double fallback) const { return find(key).value_or(fallback); }
 };
 
 /// What a law's `make_params` receives: both materials and their pair properties.
@@ -51,6 +97,8 @@ inline void validate(const PairProperties& p) {
     throw InputError("sliding", to_text(p.sliding), "sliding friction must be finite and >= 0");
   if (!(std::isfinite(p.rolling) && p.rolling >= 0.0))
     throw InputError("rolling", to_text(p.rolling), "rolling friction must be finite and >= 0");
+  for (const PairValue& e : p.extra)  // (set() checks these; a hand-filled array is checked here)
+    if (e.key[0] != '\0' && !std::isfinite(e.value)) throw InputError(e.key, to_text(e.value), "must be finite");
 }
 
 /// Materials and the symmetric table of pair properties (unset pairs stay empty).

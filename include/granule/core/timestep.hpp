@@ -10,7 +10,7 @@
 //     full particle mass m for m* (with R* = r/2, particle-particle E* only, and
 //     v = max(2 v_max, v_max + v_mesh)), which makes its time 4^(1/5) = 1.32 times Johnson's
 //     duration of two identical spheres at the same v (Johnson's is 0.76x LIGGGHTS').
-#include <granule/contact/mixing.hpp>
+#include <granule/core/mixing.hpp>
 #include <granule/core/materials.hpp>
 
 #include <cmath>

@@ -23,8 +23,8 @@ struct ConeFrustum {
   double large_radius = 0.0;      ///< top radius [m]
   double half_angle = 0.0;        ///< angle between surface and axis [rad], in (0, pi/2)
 
-  /// The height as prepare() left it (a tangent per contact test cost 5 % of a Hall-flow run),
-  /// recomputed if the shape was changed since or never prepared.
+  /// The height as prepare() left it (not a tangent per contact test: bench/README.md, "Design
+  /// decisions, measured"), recomputed if the shape was changed since or never prepared.
   double height() const {
     if (half_angle == prepared_[0] && small_radius == prepared_[1] && large_radius == prepared_[2])
       return prepared_[3];

@@ -4,7 +4,7 @@
 // stopped and restarted ends bit for bit where the uninterrupted run ends (same build, same
 // thread count).
 //
-// File format (little-endian host layout; version 1):
+// File format (little-endian host layout; version 2, which added the named pair properties):
 //   magic "GRNLCKPT" | u32 format version | u32 sizeof(double) | string "double"
 //   | string model | string integrator | string search | string walls | u64 particles | u64 walls
 //   | u64 payload size | payload | u64 FNV-1a 64 checksum of everything before it
@@ -19,7 +19,8 @@
 // (plain numbers and fixed-size Eigen vectors, as every stock law's History); a wall holding
 // heap data (a mesh) provides write_state/read_state, or is stored by its enabled flag only.
 #include <granule/core/error.hpp>
-#include <granule/core/simulation.hpp>
+#include <granule/core/concepts.hpp>
+#include <granule/sim/simulation.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -45,7 +46,7 @@ class CheckpointError : public Error {
   using Error::Error;
 };
 
-inline constexpr std::uint32_t checkpoint_format_version = 1;
+inline constexpr std::uint32_t checkpoint_format_version = 2;  // 2: PairProperties::extra
 
 namespace detail {
 
@@ -66,12 +67,17 @@ concept Bitwise = std::is_standard_layout_v<T> && !std::is_pointer_v<T>;
 template <class T>
 concept StorableBytes = Bitwise<T> && (std::is_trivially_copyable_v<T> || requires { requires T::bitwise; });
 
-/// A contact model's History is stored bytewise when it is trivially copyable or a State<double>
-/// of numbers (BatchedContactModel's layout check, core/concepts.hpp).
+class ByteWriter;
+class ByteReader;
+
+/// A contact model's History is checkpointed when it serialises itself (SelfSerialisingHistory:
+/// write_state/read_state), or bytewise when it is trivially copyable or a State<double> of
+/// numbers (BatchedContactModel's layout check, core/concepts.hpp).
 template <class M>
 constexpr bool history_storable() {
   using H = typename M::History;
-  if constexpr (std::is_trivially_copyable_v<H>) return true;
+  if constexpr (SelfSerialisingHistory<H, ByteWriter, ByteReader>) return true;
+  else if constexpr (std::is_trivially_copyable_v<H>) return true;
   else if constexpr (requires { typename M::template State<double>; }) return state_is_numbers<M>();
   else return false;
 }
@@ -187,116 +193,131 @@ void read_field(ByteReader& r, Field1<T>& f) {
   r.get_array(f.data(), f.size(), "particle field");
 }
 
-/// Writes the whole state of a simulation; reads it back into a simulation built the same way.
+/// The two directions of one visitor: ar.value(x) and ar.vector(v) write x (WriteArchive) or
+/// read it back into x (ReadArchive).
+struct WriteArchive {
+  static constexpr bool reading = false;
+  ByteWriter& w;
+  template <Bitwise T>
+  void value(T& v) { w.put(v); }
+  template <class V>
+  void vector(V& v) { w.put_vector(v); }
+};
+struct ReadArchive {
+  static constexpr bool reading = true;
+  ByteReader& r;
+  template <Bitwise T>
+  void value(T& v) { r.get(v); }
+  template <class V>
+  void vector(V& v) { r.get_vector(v); }
+};
+
+/// Writes the whole state of a simulation, or reads it back into a simulation built the same
+/// way: one function for both directions (serialize), so the two cannot drift apart; what only
+/// reading does (checks that the restored state is one the library could have produced) is
+/// marked `if constexpr (Ar::reading)`.
 struct SimulationAccess {
   template <class Sim>
   static void write(ByteWriter& w, Sim& s) {
+    WriteArchive ar{w};
+    serialize(ar, s);
+  }
+  template <class Sim>
+  static void read(ByteReader& r, Sim& s) {
+    ReadArchive ar{r};
+    serialize(ar, s);
+  }
+
+  template <class Ar, class Sim>
+  static void serialize(Ar& ar, Sim& s) {
     static_assert(history_storable<typename Sim::model_type>(),
                   "a checkpoint stores contact histories bytewise: the model's History must be "
                   "trivially copyable or a `template <class T> struct State` of numbers of T (T, Vec3T<T>) "
-                  "with History = State<double>; one holding heap data (std::vector, pointers) cannot be "
-                  "checkpointed");
-    w.put(s.time_);
-    w.put(s.time_offset_);
-    w.put(s.steps_);
-    w.put(s.next_id_);
-    w.put(s.pair_contacts_);
-    w.put(s.wall_contacts_);
-    w.put(s.cfg_.dt);
-    w.put(s.cfg_.gravity);
-    const std::uint8_t flags = (s.params_dirty_ ? 1 : 0) | (s.needs_setup_ ? 2 : 0) |
-                               (s.dt_checked_ ? 4 : 0) | (s.warned_ ? 8 : 0);
-    w.put(flags);
-    w.put<std::uint8_t>(s.has_domain_ ? 1 : 0);
-    w.put(s.domain_);
-    w.put_vector(s.lost_);
-    write_materials(w, s.materials_);
+                  "with History = State<double>; one holding heap data (std::vector, pointers) needs its own "
+                  "`write_state(W&) const` and `read_state(R&)`");
+    static_assert(CheckpointablePolicy<typename Sim::search_type, ByteWriter, ByteReader>,
+                  "this NeighbourSearch has no write_state/read_state");
+    auto& st = s.st_;
+    ar.value(st.time);
+    ar.value(st.time_offset);
+    ar.value(st.steps);
+    ar.value(st.next_id);
+    ar.value(st.pair_contacts);
+    ar.value(st.wall_contacts);
+    ar.value(s.cfg_.dt);
+    ar.value(s.cfg_.gravity);
+    std::uint8_t flags = st.flags();
+    ar.value(flags);
+    std::uint8_t has_domain = st.has_domain ? 1 : 0;
+    ar.value(has_domain);
+    st.has_domain = has_domain != 0;
+    ar.value(st.domain);
+    ar.vector(st.lost);
+    if constexpr (Ar::reading) check_materials(ar.r, st.materials);
+    else write_materials(ar.w, st.materials);
     // particles, in their current order
-    w.put<std::uint64_t>(s.ps_.size());
-    s.ps_.for_each_field([&](auto& f) { write_field(w, f); });
-    // walls
-    s.walls_.for_each([&](const auto& wall, WallId, std::uint32_t material, bool enabled) {
-      w.put(material);
-      w.put<std::uint8_t>(enabled ? 1 : 0);
-      write_wall(w, wall);
-    });
-    // contact histories
-    s.pair_hist_.write_state(w);
-    w.put_vector(s.wall_hist_.entries());
-    // neighbour search
-    if constexpr (requires { s.search_.write_state(w); })
-      s.search_.write_state(w);
-    else
-      static_assert(sizeof(Sim) == 0, "this NeighbourSearch has no write_state/read_state");
-  }
-
-  template <class Sim>
-  static void read(ByteReader& r, Sim& s) {
-    r.get(s.time_);
-    r.get(s.time_offset_);
-    r.get(s.steps_);
-    r.get(s.next_id_);
-    r.get(s.pair_contacts_);
-    r.get(s.wall_contacts_);
-    r.get(s.cfg_.dt);
-    r.get(s.cfg_.gravity);
-    const auto flags = r.get<std::uint8_t>();
-    s.has_domain_ = r.get<std::uint8_t>() != 0;
-    r.get(s.domain_);
-    r.get_vector(s.lost_);
-    check_materials(r, s.materials_);
-    const auto n = r.get<std::uint64_t>();
-    if (n > r.remaining() / 8) throw CheckpointError("checkpoint: truncated (particle count)");
-    s.ps_.resize(static_cast<std::size_t>(n));
-    s.ps_.for_each_field([&](auto& f) { read_field(r, f); });
-    validate_particles(s.ps_, s.materials_.size());
-    std::uint64_t id_bound = 0;
-    for (std::size_t i = 0; i < s.ps_.size(); ++i) {
-      if (s.ps_.id[i] >= s.next_id_ || s.ps_.id[i] >= invalid_index)
-        throw CheckpointError("checkpoint: particle id out of range");
-      id_bound = std::max<std::uint64_t>(id_bound, s.ps_.id[i] + 1);
+    std::uint64_t n = st.particles.size();
+    ar.value(n);
+    if constexpr (Ar::reading) {
+      if (n > ar.r.remaining() / 8) throw CheckpointError("checkpoint: truncated (particle count)");
+      st.particles.resize(static_cast<std::size_t>(n));
+      st.particles.for_each_field([&](auto& f) { read_field(ar.r, f); });
+      restore_index(st.particles, st.materials.size(), st.next_id);
+    } else {
+      st.particles.for_each_field([&](auto& f) { write_field(ar.w, f); });
     }
-    // the id -> index map is dense in ids: refuse ids far sparser than any run produces (ids
-    // are handed out consecutively; removals leave gaps), rather than allocate gigabytes
-    if (id_bound > 16 * s.ps_.size() + (1u << 20))
-      throw CheckpointError("checkpoint: particle ids too sparse (largest id " +
-                            std::to_string(id_bound - 1) + " for " + std::to_string(s.ps_.size()) +
-                            " particles)");
-    s.ps_.rebuild_index(static_cast<std::size_t>(id_bound));
-    for (std::size_t i = 0; i < s.ps_.size(); ++i)
-      if (s.ps_.index_of(ParticleId{s.ps_.id[i]}) != i)
-        throw CheckpointError("checkpoint: duplicate particle id " + std::to_string(s.ps_.id[i]));
-    s.walls_.for_each([&](const auto& wall_c, WallId id, std::uint32_t material, bool) {
+    // walls: material (checked), enabled flag, state
+    s.walls_.for_each([&](const auto& wall_c, WallId id, std::uint32_t material, bool enabled) {
       auto& wall = const_cast<std::remove_cvref_t<decltype(wall_c)>&>(wall_c);
-      if (r.get<std::uint32_t>() != material)
+      std::uint32_t m = material;
+      ar.value(m);
+      if (m != material)
         throw CheckpointError("checkpoint: wall " + std::to_string(to_underlying(id)) +
                               " has another material than in the checkpoint");
-      s.walls_.set_enabled(id, r.get<std::uint8_t>() != 0);
-      read_wall(r, wall);
+      std::uint8_t on = enabled ? 1 : 0;
+      ar.value(on);
+      if constexpr (Ar::reading) s.walls_.set_enabled(id, on != 0);
+      wall_state(ar, wall);
     });
-    s.pair_hist_.read_state(r);
-    std::vector<typename std::remove_cvref_t<decltype(s.wall_hist_.entries())>::value_type> we;
-    r.get_vector(we);
-    for (const auto& e : we)
-      if (e.particle >= s.ps_.size()) throw CheckpointError("checkpoint: wall contact of an unknown particle");
-    s.wall_hist_.restore(std::move(we));
-    if constexpr (requires { s.search_.read_state(r); }) s.search_.read_state(r);
-    s.params_dirty_ = true;  // the pair table is rebuilt from the (checked) materials
-    s.chunks_stale_ = true;  // scratch of the force loop (thread chunks, near lists) is rebuilt
-    s.near_stale_ = true;
-    s.moved_ = s.near_moved_ = Sim::unbounded;  // displacement checks measure until the next builds
-    s.needs_setup_ = (flags & 2) != 0;
-    s.dt_checked_ = (flags & 4) != 0;
-    s.warned_ = (flags & 8) != 0;
-    if (!s.needs_setup_) {
-      s.params_.build(s.materials_, s.model_);
-      s.params_dirty_ = false;
+    // contact histories
+    if constexpr (Ar::reading) st.pair_histories.read_state(ar.r);
+    else st.pair_histories.write_state(ar.w);
+    auto we = st.wall_histories.entries();
+    using History = typename Sim::History;
+    if constexpr (SelfSerialisingHistory<History, ByteWriter, ByteReader>) {
+      std::uint64_t count = we.size();
+      ar.value(count);
+      if constexpr (Ar::reading) {
+        if (count > ar.r.remaining()) throw CheckpointError("checkpoint: truncated (wall contact count)");
+        we.assign(static_cast<std::size_t>(count), {});
+      }
+      for (auto& e : we) {
+        ar.value(e.slot);
+        ar.value(e.particle);
+        ar.value(e.key);
+        if constexpr (Ar::reading) e.history.read_state(ar.r);
+        else e.history.write_state(ar.w);
+      }
+    } else {
+      ar.vector(we);
     }
-    if (s.pair_hist_.size() != s.search_.pairs().size())
-      throw CheckpointError("checkpoint: contact histories do not match the neighbour list");
-    for (const PairIndex& p : s.search_.pairs())
-      if (p.i >= s.ps_.size() || p.j >= s.ps_.size() || p.i == p.j)
-        throw CheckpointError("checkpoint: neighbour list refers to unknown particles");
+    if constexpr (Ar::reading) {
+      for (const auto& e : we)
+        if (e.particle >= st.particles.size()) throw CheckpointError("checkpoint: wall contact of an unknown particle");
+      st.wall_histories.restore(std::move(we));
+    }
+    // neighbour search
+    if constexpr (Ar::reading) s.search_.read_state(ar.r);
+    else s.search_.write_state(ar.w);
+    if constexpr (Ar::reading) {
+      st.set_flags(flags);
+      s.after_restore();
+      if (st.pair_histories.size() != s.search_.pairs().size())
+        throw CheckpointError("checkpoint: contact histories do not match the neighbour list");
+      for (const PairIndex& p : s.search_.pairs())
+        if (p.i >= st.particles.size() || p.j >= st.particles.size() || p.i == p.j)
+          throw CheckpointError("checkpoint: neighbour list refers to unknown particles");
+    }
   }
 
  private:
@@ -341,23 +362,36 @@ struct SimulationAccess {
                                 ", " + std::to_string(b) + ") differ from the simulation's");
       }
   }
-  template <class W>
-  static void write_wall(ByteWriter& w, const W& wall) {
+  /// Checks restored particles and rebuilds the id -> index map.
+  static void restore_index(ParticleStore& ps, std::size_t materials, std::uint64_t next_id) {
+    validate_particles(ps, materials);
+    std::uint64_t id_bound = 0;
+    for (std::size_t i = 0; i < ps.size(); ++i) {
+      if (ps.id[i] >= next_id || ps.id[i] >= invalid_index) throw CheckpointError("checkpoint: particle id out of range");
+      id_bound = std::max<std::uint64_t>(id_bound, ps.id[i] + 1);
+    }
+    // the id -> index map is dense in ids: refuse ids far sparser than any run produces (ids
+    // are handed out consecutively; removals leave gaps), rather than allocate gigabytes
+    if (id_bound > 16 * ps.size() + (1u << 20))
+      throw CheckpointError("checkpoint: particle ids too sparse (largest id " + std::to_string(id_bound - 1) +
+                            " for " + std::to_string(ps.size()) + " particles)");
+    ps.rebuild_index(static_cast<std::size_t>(id_bound));
+    for (std::size_t i = 0; i < ps.size(); ++i)
+      if (ps.index_of(ParticleId{ps.id[i]}) != i)
+        throw CheckpointError("checkpoint: duplicate particle id " + std::to_string(ps.id[i]));
+  }
+  template <class Ar, class W>
+  static void wall_state(Ar& ar, W& wall) {
     static_assert(CheckpointablePolicy<W, ByteWriter, ByteReader> || StorableBytes<W>,
                   "a wall type is checkpointed bytewise only when it is trivially copyable or declares "
                   "`static constexpr bool bitwise = true` (it holds only numbers and fixed-size Eigen "
                   "vectors); a wall with heap data (std::vector, pointers) provides write_state/read_state");
-    if constexpr (CheckpointablePolicy<W, ByteWriter, ByteReader>)
-      wall.write_state(w);
-    else
-      w.put(wall);
-  }
-  template <class W>
-  static void read_wall(ByteReader& r, W& wall) {
-    if constexpr (CheckpointablePolicy<W, ByteWriter, ByteReader>)
-      wall.read_state(r);
-    else
-      r.get(wall);
+    if constexpr (CheckpointablePolicy<W, ByteWriter, ByteReader>) {
+      if constexpr (Ar::reading) wall.read_state(ar.r);
+      else wall.write_state(ar.w);
+    } else {
+      ar.value(wall);
+    }
   }
 };
 

@@ -15,7 +15,7 @@ namespace granule {
 namespace detail {
 /// Appends (i, j) ordered so that the smaller particle id comes first. Branch-free: in a
 /// reordered store which one has the smaller id is a coin toss, so a branch on it cannot be
-/// predicted (BM_CellGridBuild: 5-15 % faster without it).
+/// predicted (bench/README.md, "Design decisions, measured").
 inline void push_pair(const ParticleStore& ps, Index i, Index j, std::vector<PairIndex>& out) {
   const bool keep = ps.id[i] < ps.id[j];
   out.push_back({keep ? i : j, keep ? j : i});
@@ -40,8 +40,12 @@ struct BruteForce {
       }
   }
 
+  /// Pairs up to this gap beyond touch [m]: a Simulation sets it to its contact model's range
+  /// (ReachAwareSearch; 0 for laws that act only in contact).
+  double reach = 0.0;
+
   bool update(const ParticleStore& ps) {
-    build(ps, 0.0, pairs_);
+    build(ps, reach, pairs_);
     return true;
   }
   std::span<const PairIndex> pairs() const { return pairs_; }

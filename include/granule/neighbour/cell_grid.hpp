@@ -38,6 +38,9 @@ class CellGrid {
   bool size_aware = false;
   /// Threads for the search (VerletList passes on its own); the list does not depend on it.
   int threads = 1;
+  /// Pairs up to this gap beyond touch [m] when used alone (update()): a Simulation sets it to
+  /// its contact model's range (ReachAwareSearch; 0 for laws that act only in contact).
+  double reach = 0.0;
 
   void build(const ParticleStore& ps, double skin, std::vector<PairIndex>& out) {
     out.clear();
@@ -231,7 +234,7 @@ class CellGrid {
   }
 
   bool update(const ParticleStore& ps) {
-    build(ps, 0.0, pairs_);
+    build(ps, reach, pairs_);
     return true;
   }
   std::span<const PairIndex> pairs() const { return pairs_; }

@@ -1,8 +1,9 @@
 // SPDX-License-Identifier: MIT
 #pragma once
 // VerletList<Inner>: a candidate list of all pairs within r_i + r_j + skin, built by the inner
-// search and reused until some particle has moved more than skin/2 since the build (then no pair
-// can have come into contact unseen: each of the two moved at most skin/2). Contact history
+// search and reused until some particle has moved more than (skin - reach)/2 since the build
+// (then no pair can have come within the contact law's reach unseen: each of the two moved at
+// most (skin - reach)/2; reach = 0 for laws that act only in contact). Contact history
 // survives rebuilds: it is keyed by particle ids and transferred by the Simulation.
 #include <granule/core/error.hpp>
 #include <granule/core/particles.hpp>
@@ -26,6 +27,9 @@ class VerletList {
   /// Threads for the displacement check of every step and the inner search (a Simulation sets
   /// its own count).
   int threads = 1;
+  /// The contact law's range beyond touch [m] (ReachAwareSearch: a Simulation sets it); the
+  /// list is kept while every particle has moved less than (skin - reach)/2. Must be < skin.
+  double reach = 0.0;
 
   VerletList() = default;
   explicit VerletList(double skin_, Inner in = {}) : skin(skin_), inner(std::move(in)) {}
@@ -45,16 +49,16 @@ class VerletList {
   /// displacement since the last build (Simulation, from its drift pass): no pass over the
   /// positions while the bound is below skin/2. The answer is the plain needs_rebuild's.
   bool needs_rebuild(const ParticleStore& ps, double moved) const {
-    if (valid_ && ps.size() == n_built_ && moved <= displacement_bound_fraction * 0.5 * skin) return false;
+    if (valid_ && ps.size() == n_built_ && moved <= displacement_bound_fraction * 0.5 * (skin - reach)) return false;
     return needs_rebuild(ps);
   }
   /// update() with such a bound, which it keeps current: 0 after a build, the measured
   /// displacement after a check that kept the list. Rebuilds exactly when update(ps) would.
   bool update(const ParticleStore& ps, double& moved) {
     if (valid_ && ps.size() == n_built_) {
-      if (moved <= displacement_bound_fraction * 0.5 * skin) return false;
+      if (moved <= displacement_bound_fraction * 0.5 * (skin - reach)) return false;
       const double d2 = max_squared_displacement(ps, x0_, threads);
-      if (d2 <= 0.25 * skin * skin) {
+      if (d2 <= 0.25 * (skin - reach) * (skin - reach)) {
         moved = std::sqrt(d2);
         return false;
       }
@@ -111,6 +115,9 @@ class VerletList {
   void rebuild(const ParticleStore& ps) {
     const std::size_t n = ps.size();
     if (skin <= 0.0 && n > 0) skin = *std::min_element(ps.radius.data(), ps.radius.data() + n);
+    if (!(reach >= 0.0 && reach < skin) && n > 0)
+      throw ConfigError("the contact model acts up to " + detail::to_text(reach) +
+                        " m apart: the Verlet list's skin (" + detail::to_text(skin) + " m) must exceed it");
     if constexpr (requires { inner.threads = 1; }) inner.threads = threads;
     inner.build(ps, skin, pairs_);
     save_positions(ps, x0_);
@@ -119,7 +126,7 @@ class VerletList {
     ++builds_;
   }
   bool moved_beyond_half_skin(const ParticleStore& ps) const {
-    return !(max_squared_displacement(ps, x0_, threads) <= 0.25 * skin * skin);
+    return !(max_squared_displacement(ps, x0_, threads) <= 0.25 * (skin - reach) * (skin - reach));
   }
 
   std::vector<PairIndex> pairs_;

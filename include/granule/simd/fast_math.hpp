@@ -2,7 +2,7 @@
 #pragma once
 // Reciprocal and reciprocal square root of a batch without the divider: the pair kernel is
 // otherwise bound by vsqrtpd/vdivpd (6 square roots and 7 divisions per contact batch, each
-// 16-32 cycles per zmm on current Intel cores, measured in bench/README.md). With AVX-512 the
+// 16-32 cycles per zmm on current Intel cores: bench/README.md). With AVX-512 the
 // 14-bit hardware estimates (vrcp14pd, vrsqrt14pd) are refined by two Newton-Raphson steps:
 // the relative error goes 2^-14 -> 2^-28 -> 2^-53 (quadratic convergence), i.e. the result is
 // within a few ulps of 1/x and 1/sqrt(x), not correctly rounded. Other ISAs compute 1/x and

@@ -7,7 +7,7 @@
 // of a current core holds about half a batch's instructions, so consecutive batches hardly
 // overlap. Written as a Pack<2>, the two batches' chains sit side by side in the instruction
 // stream and the core runs them at once (software pipelining by construction; see
-// Simulation::pair_batches and bench/README.md for the measurement).
+// PairEngine::batches and bench/README.md for the measurement).
 //
 // Each lane sees the operations it would see in a single Batch, in the same order, so a Pack
 // evaluation gives its N batches' results to round-off: the same bits unless the compiler

@@ -3,7 +3,7 @@
 // The batched kernel's machinery: it evaluates simd::width sphere-sphere or sphere-wall contacts
 // at once (or N x simd::width as one simd::Pack<N>) by loading the particles' state per lane
 // from the packed records, building the geometry with the one generic formula of
-// contact/geometry.hpp, moving the contacts' states between their stores and the lanes, and
+// core/contact_geometry.hpp, moving the contacts' states between their stores and the lanes, and
 // running the model's own evaluate() with the number type simd::Batch (or simd::Pack<N>). No
 // physics is restated here: every force, torque and contact quantity comes from the laws and
 // the geometry, which the scalar reference runs with T = double.
@@ -13,8 +13,8 @@
 // batches; load_states / store_states transpose between the two (with AVX-512 one masked load
 // or store per lane and a register transpose).
 #include <granule/contact/contact.hpp>
-#include <granule/contact/geometry.hpp>
-#include <granule/contact/results.hpp>
+#include <granule/core/contact_geometry.hpp>
+#include <granule/core/contact_results.hpp>
 #include <granule/core/concepts.hpp>
 #include <granule/core/particles.hpp>
 #include <granule/parallel/omp.hpp>
@@ -199,8 +199,8 @@ template <std::size_t K, std::size_t N>
 
 /// Room for a State<B> of the batched kernel, left uninitialised: the states are loaded into it
 /// number by number (a State is an aggregate of numbers, so its object is created implicitly
-/// by the byte array; initialising it first, as `State<B> st;` would, costs the packed kernel
-/// ~10 % in stores that the loads overwrite).
+/// by the byte array; initialising it first, as `State<B> st;` would, adds stores that the
+/// loads overwrite: bench/README.md, "Design decisions, measured").
 template <class S>
 struct StateBuffer {
   alignas(S) unsigned char bytes[sizeof(S)];
@@ -256,7 +256,7 @@ inline Batch gather(const double* kin, const LaneOffsets& o, std::size_t f) {
 /// record is 96 bytes, so its thirds never cross a cache line where a 512-bit load of its first
 /// eight doubles crosses one for every other particle; and the upper rows enter the transposes
 /// as memory operands of vinsertf64x4, which need not run on the one 512-bit shuffle port.
-// always_inline: as a call, the 16 transposed registers go through memory (measured 3 % slower).
+// always_inline: as a call, the 16 transposed registers go through memory.
 [[gnu::always_inline]] inline void load_records(const double* kin, const Index* idx, __m512d* t, __m512d* w) {
   static_assert(width == 8 && kin_stride == 12);
   const double* a[8];
@@ -471,6 +471,39 @@ inline void accumulate_batch(double* acc, const Index* ii, const Index* jj, cons
       b[c] -= out.force[c][l];
       a[3 + c] += out.torque_i[c][l];
       b[3 + c] += out.torque_j[c][l];
+    }
+  }
+}
+
+/// One contact's result added to the accumulation records as accumulate_batch adds a lane
+/// (the scalar kernel's route; the same sums bit for bit).
+inline void accumulate_pair(double* acc, Index i, Index j, const ContactResult<double>& res) {
+  double* a = acc + acc_stride * i;
+  double* b = acc + acc_stride * j;
+  for (int c = 0; c < 3; ++c) {
+    a[c] += res.force[c];
+    b[c] -= res.force[c];
+    a[3 + c] += res.torque_i[c];
+    b[3 + c] += res.torque_j[c];
+  }
+}
+
+/// A sphere-wall contact's result added to particle i's force and torque columns (cols: f_x,
+/// f_y, f_z, t_x, t_y, t_z). Wall contacts are summed by the thread that owns the particle,
+/// after the pair sums, so they need no buffer of their own.
+inline void accumulate_wall(double* const* cols, Index i, const ContactResult<double>& res) {
+  for (int c = 0; c < 3; ++c) {
+    cols[c][i] += res.force[c];
+    cols[3 + c][i] += res.torque_i[c];
+  }
+}
+/// Lanes [0, count) of a wall batch's results, lane by lane (the order of accumulate_wall).
+inline void accumulate_wall_batch(double* const* cols, const Index* ii, const BatchResult& out, std::size_t count) {
+  for (std::size_t l = 0; l < count; ++l) {
+    const Index i = ii[l];
+    for (int c = 0; c < 3; ++c) {
+      cols[c][i] += out.force[c][l];
+      cols[3 + c][i] += out.torque_i[c][l];
     }
   }
 }
