@@ -8,7 +8,7 @@
 #   e.g. bench/ab_settle_box.sh 7 1000 /tmp/settle_box_old -- build-bench-native/bench/settle_box
 #        bench/ab_settle_box.sh 7 1000 build-bench-native/bench/settle_box --near 0 -- build-bench-native/bench/settle_box
 # DATA (environment) is the settle-box bed to read (a LIGGGHTS text dump; default: box10000_settled.txt
-# in the reference-bed folder beside the repository, see bench/README.md).
+# of bench/data/settle-box.tar.xz, unpacked by bench/settle_box_data.sh).
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 [[ $# -ge 4 ]] || { sed -n 2,10p "$0"; exit 2; }

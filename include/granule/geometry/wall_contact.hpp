@@ -32,6 +32,11 @@ concept Wall = std::copyable<W> && requires(const W& w, const Vec3& centre, doub
 };
 
 // ---- optional wall capabilities -------------------------------------------------------------
+/// A wall with derived data to set up once it is added (`prepare()`: normalise an axis,
+/// precompute a height): WallSet::add calls it.
+template <class W>
+concept PreparedWall = requires(W& w) { w.prepare(); };
+
 /// A wall with a prescribed motion (`advance(double dt)`): Simulation::step moves it once per
 /// step, with the particles' drift, so the forces see both at t + dt.
 template <class W>

@@ -32,7 +32,7 @@ class WallSet {
   template <class W>
     requires holds<W>
   WallId add(W wall, MaterialId material) {
-    if constexpr (requires { wall.prepare(); }) wall.prepare();
+    if constexpr (PreparedWall<W>) wall.prepare();
     auto& vec = std::get<std::vector<Entry<W>>>(walls_);
     const auto type = static_cast<std::uint32_t>(type_index<W>());
     index_.push_back({type, static_cast<std::uint32_t>(vec.size())});
