@@ -17,3 +17,8 @@ cmake -S . -B "$BUILD" -DCMAKE_BUILD_TYPE=Release -DGRANULE_WERROR=ON -DGRANULE_
   -DGRANULE_BUILD_EXAMPLES=OFF -DGRANULE_BUILD_BENCH=OFF
 cmake --build "$BUILD" -j2 --target granule_native
 "$BUILD/tests/granule_native"
+# An unoptimised native build must compile too (users' Debug builds): every stock composition
+# batched, at -O0 (g++ defines some AVX-512 intrinsics as macros without optimisation).
+g++ -std=c++20 -O0 -march=native -Iinclude -Itests -isystem /usr/include/eigen3 -fopenmp \
+  -c tests/unit/test_batched_laws.cpp -o /dev/null
+echo "native-fast-paths: -O0 -march=native build of the batched laws compiles"

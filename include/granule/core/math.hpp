@@ -49,9 +49,9 @@ inline simd::Batch abs(const simd::Batch& x) { return xsimd::abs(x); }
 inline simd::Batch sqrt(const simd::Batch& x) { return xsimd::sqrt(x); }
 inline simd::Batch min(const simd::Batch& a, const simd::Batch& b) { return xsimd::min(a, b); }
 inline simd::Batch max(const simd::Batch& a, const simd::Batch& b) { return xsimd::max(a, b); }
-inline simd::Batch pow(const simd::Batch& x, double e) { return xsimd::pow(x, simd::Batch(e)); }
+inline simd::Batch pow(const simd::Batch& x, double e) { return simd::batch_pow(x, e); }
+inline simd::Batch log(const simd::Batch& x) { return simd::batch_log(x); }
 inline simd::Batch exp(const simd::Batch& x) { return xsimd::exp(x); }
-inline simd::Batch log(const simd::Batch& x) { return xsimd::log(x); }
 
 // T = simd::Pack<N>: the same names in granule::simd (pack.hpp), found by argument-dependent
 // lookup.

@@ -18,6 +18,26 @@ using IndexBatch = xsimd::batch<std::int64_t>;
 /// Lanes per batch (2 for sse2, 4 for avx2, 8 for avx512).
 inline constexpr std::size_t width = Batch::size;
 
+/// x^e and ln x of a batch: xsimd's (batch_pow, batch_log).
+#if defined(__AVX512BW__) && !defined(__OPTIMIZE__)
+// xsimd 8.1's pow and log instantiate its AVX-512BW integer select, whose byte-blend intrinsics
+// g++ defines as macros without optimisation and which then do not compile: an unoptimised
+// -march=native build on an AVX-512BW machine takes them from the AVX-512F architecture (the
+// same register, the same results: translation units built at other levels can be mixed).
+namespace detail {
+using MathBatch = xsimd::batch<double, xsimd::avx512f>;
+inline MathBatch to_math(const Batch& x) { return MathBatch(static_cast<__m512d>(x)); }
+inline Batch from_math(const MathBatch& x) { return Batch(static_cast<__m512d>(x)); }
+}  // namespace detail
+inline Batch batch_pow(const Batch& x, double e) {
+  return detail::from_math(xsimd::pow(detail::to_math(x), detail::MathBatch(e)));
+}
+inline Batch batch_log(const Batch& x) { return detail::from_math(xsimd::log(detail::to_math(x))); }
+#else
+inline Batch batch_pow(const Batch& x, double e) { return xsimd::pow(x, Batch(e)); }
+inline Batch batch_log(const Batch& x) { return xsimd::log(x); }
+#endif
+
 }  // namespace granule::simd
 
 namespace granule::simd::detail {

@@ -162,7 +162,7 @@ inline Pack<N> max(const Pack<N>& a, const Pack<N>& b) {
 }
 template <std::size_t N>
 inline Pack<N> pow(const Pack<N>& a, double e) {
-  return pack_map<N>([e](const Batch& x) { return xsimd::pow(x, Batch(e)); }, a);
+  return pack_map<N>([e](const Batch& x) { return batch_pow(x, e); }, a);
 }
 template <std::size_t N>
 inline Pack<N> exp(const Pack<N>& a) {
@@ -170,7 +170,7 @@ inline Pack<N> exp(const Pack<N>& a) {
 }
 template <std::size_t N>
 inline Pack<N> log(const Pack<N>& a) {
-  return pack_map<N>([](const Batch& x) { return xsimd::log(x); }, a);
+  return pack_map<N>([](const Batch& x) { return batch_log(x); }, a);
 }
 
 /// Batch q of a value: the value itself for a Batch, its q-th batch for a Pack.
