@@ -7,9 +7,10 @@
 // compress-store of the touching ones); otherwise one at a time. Both give the same list (same
 // comparison, same order).
 //
-// The same test with a margin (|x_i - x_j| < r_i + r_j + margin) builds the near list the
-// Simulation keeps between Verlet-list builds (see Simulation::pair_forces): a margin of 0 is
-// the contact test itself, bit for bit (rs + 0.0 == rs).
+// The same test with a margin (|x_i - x_j| < r_i + r_j + margin) builds the near lists the pair
+// engine keeps between Verlet-list builds (sim/pair_engine.hpp) and finds the contacts of a
+// ranged law (margin = its reach): a margin of 0 is the contact test itself, bit for bit
+// (rs + 0.0 == rs).
 #include <granule/core/types.hpp>
 #include <granule/simd/pair_kernel.hpp>
 
