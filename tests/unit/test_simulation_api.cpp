@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// The public Simulation API of the contract: totals reported by force()/torque(),
+// The public Simulation API that users' programs rely on: totals reported by force()/torque(),
 // gravity, the external force/torque arrays an embedding code writes (CFD coupling), time and
 // step counting.
 #include <granule/granule.hpp>

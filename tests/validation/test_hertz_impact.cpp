@@ -11,9 +11,9 @@
 //   test 1: R = 0.010 m, each sphere at 10 m/s (relative speed 20 m/s)
 //   test 2: R = 0.10 m, 0.2 m/s onto a rigid plane (E_wall = 1e25 Pa: E* = E/(1-nu^2) to 1e-14)
 // All four materials run in both tests. e = 1 (no damping), NoFriction, no gravity.
-// Tolerance: the issue asks for 1%; at dt = t_c/2000 velocity Verlet's error is O((dt/t_c)^2)
+// Tolerance: the acceptance bound is 1%; at dt = t_c/2000 velocity Verlet's error is O((dt/t_c)^2)
 // ~ 1e-6 and sampling the maximum at discrete steps costs (pi dt/t_c)^2/8 ~ 3e-7, so we assert
-// the 1% of the issue AND a 0.1% bound that a wrong constant (4/3, sqrt(R*), m*) would break by
+// that 1% AND a 0.1% bound that a wrong constant (4/3, sqrt(R*), m*) would break by
 // an order of magnitude. The duration is interpolated at the first/last touching step.
 #include <granule/granule.hpp>
 
@@ -106,7 +106,7 @@ TEST_CASE("Chung & Ooi test 2: elastic impact of a sphere on a rigid plane match
 TEST_CASE("e = 1: total energy (kinetic + Hertz elastic) drifts less than 0.1% over an impact") {
   // Elastic energy 8/15 E* sqrt(R*) delta^(5/2) (Johnson 1985 eq. 11.22 integrated). Velocity
   // Verlet is symplectic: the energy error is bounded and O(dt^2); at t_c/200 (coarser than
-  // above, so the test has teeth) it stays far below the issue's 0.1%.
+  // above, so the test has teeth) it stays far below the 0.1% bound.
   using Model = Contact<Hertz, NoFriction, NoRolling>;
   const Material glass = chung_ooi_materials[0].m;
   SUBCASE("sphere-sphere") {

@@ -134,7 +134,7 @@ TEST_CASE("oblique impact, strong damping: the Mindlin loading phase is measured
 TEST_CASE("LIGGGHTS tangential damping acts in the sticking branch: friction can exceed mu|F_n|") {
   // src/tangential_model_history.h adds -gamma_t v_t only when |F_s| <= mu |F_n|, after the
   // Coulomb test, so during the loading phase of a fast oblique impact |F_t| can exceed mu |F_n|
-  // (the issue requires that order; granule reproduces it). Measured with mu = 0.092, 80 deg:
+  // (LIGGGHTS' order; granule reproduces it). Measured with mu = 0.092, 80 deg:
   // the friction impulse then exceeds mu int|F_n|dt by ~5%.
   const Case c{0.092, 80, 0.5};
   const ImpactResult res = oblique(c, true, true);

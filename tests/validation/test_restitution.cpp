@@ -10,11 +10,11 @@
 //    Powder Technol. 71:239; Antypov & Elliott 2011 EPL 94:50004). We integrate that ODE
 //    independently with RK4 at dt/50 (support/hertz_theory.hpp) as the reference; with
 //    LIGGGHTS' constant 2 sqrt(5/6) it reproduces the input e (measured: |e_ODE - e| < 1e-5),
-//    so the "within 1% of the input" holds for Hertz too and is asserted as such.
+//    so "within 1% of the input" holds for Hertz too and is asserted as such.
 //  * Clipped (limit_force): once the damped force would turn attractive it is zero and the sphere
 //    leaves with the velocity it has then; e rises above the input (0.3 -> 0.397). The reference
 //    is the same RK4 integration with the force clipped at zero.
-// Tolerances: 1% against the input e (the contract); 1e-3 against the ODE, since at
+// Tolerances: 1% against the input e (the acceptance bound); 1e-3 against the ODE, since at
 // dt = t_c/4000 velocity Verlet resolves the contact to O((dt/t_c)^2) and the non-smooth start
 // of the force (kn ~ sqrt(x), gamma ~ x^(1/4)) costs O(dt/t_c) ~ 2.5e-4 (measured deviations
 // below 3e-4 for Hooke, 4e-5 for Hertz).
