@@ -340,6 +340,90 @@ TEST_CASE("set_and_drain = body force, then drain_accumulators, bit for bit; the
   }
 }
 
+TEST_CASE("force buffers: every pair and wall contact reaches the sums once; the records and marks are cleared") {
+  // sim/force_buffers.hpp is the one route of contact forces to the particles: each thread adds
+  // its pair contacts and its own particles' wall contacts to its records, and the sums read
+  // only the sub-blocks marked for a thread (its pair chunk's, and this pass's wall contacts).
+  // Here two buffers are filled as two threads of a team would (the sums then run on this one
+  // thread), with wall contacts also on particles no pair of their thread touches: the sums
+  // must equal m g + F_ext + every contribution (a lost or doubled one is a whole force off),
+  // and a following pass with no contacts must give m g + F_ext exactly (nothing left behind).
+  // Tolerance: the reference adds the same values in another order; 1e-12 of the largest force.
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  constexpr std::size_t n = 1300;  // two full blocks of 512 and a partial one
+  ParticleStore ps;
+  for (std::size_t i = 0; i < n; ++i) {
+    ps.push_back(ParticleId{i}, Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), 1e-3, 1.0 + u(rng), 0u);
+    ps.external_force.set(i, Vec3(u(rng), u(rng), u(rng)));
+    ps.external_torque.set(i, Vec3(u(rng), u(rng), u(rng)));
+  }
+  const Vec3 g(0.0, 0.0, -9.81);
+  std::vector<PairIndex> pairs;  // thread 0's chunk: pairs inside [0, 400); thread 1's: [700, 900)
+  for (int k = 0; k < 300; ++k) pairs.push_back({static_cast<Index>(rng() % 400), static_cast<Index>(rng() % 400)});
+  const std::size_t split = pairs.size();
+  for (int k = 0; k < 300; ++k)
+    pairs.push_back({static_cast<Index>(700 + rng() % 200), static_cast<Index>(700 + rng() % 200)});
+  for (auto& p : pairs)
+    if (p.i == p.j) p.j = p.i + 1;
+  std::vector<Vec3> want_f(n), want_t(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    want_f[i] = ps.mass[i] * g + ps.external_force.get(i);
+    want_t[i] = ps.external_torque.get(i);
+  }
+  ForceBuffers fb;
+  fb.begin(2);
+  const auto random_result = [&] {
+    return ContactResult<double>{Vec3(u(rng), u(rng), u(rng)), Vec3(u(rng), u(rng), u(rng)),
+                                 Vec3(u(rng), u(rng), u(rng))};
+  };
+  for (int t = 0; t < 2; ++t) {
+    const std::size_t lo = t == 0 ? 0 : split, hi = t == 0 ? split : pairs.size();
+    fb.mark_pairs(t, pairs, lo, hi, n);
+    double* acc = fb.open(t, n);
+    for (std::size_t k = lo; k < hi; ++k) {
+      const ContactResult<double> res = random_result();
+      simd::accumulate_pair(acc, pairs[k].i, pairs[k].j, res);
+      want_f[pairs[k].i] += res.force;
+      want_f[pairs[k].j] -= res.force;
+      want_t[pairs[k].i] += res.torque_i;
+      want_t[pairs[k].j] += res.torque_j;
+    }
+    // wall contacts on every 7th particle of the thread's own range (a team of two splits the
+    // particles in halves): thread 1's include [650, 700) and [900, 1300), which no pair marks
+    const parallel::Range own = parallel::split(n, t, 2);
+    for (std::size_t i = own.begin; i < own.end; i += 7) {
+      const ContactResult<double> res = random_result();
+      fb.add_wall(t, static_cast<Index>(i), res);
+      want_f[i] += res.force;
+      want_t[i] += res.torque_i;
+    }
+  }
+  fb.sums(ps, g, 0, 2);
+  double worst = 0.0;
+  for (std::size_t i = 0; i < n; ++i)
+    worst = std::max({worst, (ps.force.get(i) - want_f[i]).norm(), (ps.torque.get(i) - want_t[i]).norm()});
+  CHECK(worst < 1e-12 * 20.0);  // |F| < ~20 (m g with m < 2, a few unit contributions)
+  // a pass without contacts: the sums are the body terms alone, exactly
+  for (int t = 0; t < 2; ++t) fb.open(t, n);
+  fb.sums(ps, g, 0, 2);
+  std::size_t wrong = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const Vec3 f = ps.force.get(i), body = ps.external_force.get(i);
+    for (int k = 0; k < 3; ++k)
+      wrong += f[k] != std::fma(ps.mass[i], g[k], body[k]) && f[k] != ps.mass[i] * g[k] + body[k];
+    wrong += ps.torque.get(i) != ps.external_torque.get(i);
+  }
+  CHECK(wrong == 0);
+  // and a wall contact in a sub-block that only this pass marks reaches its particle
+  fb.open(0, n);
+  fb.open(1, n);
+  fb.add_wall(1, 1299, {Vec3(1.0, 2.0, 3.0), Vec3(4.0, 5.0, 6.0), Vec3::Zero()});
+  fb.sums(ps, g, 0, 2);
+  CHECK((ps.force.get(1299) - (ps.mass[1299] * g + ps.external_force.get(1299) + Vec3(1.0, 2.0, 3.0))).norm() < 1e-14);
+  CHECK((ps.torque.get(1299) - (ps.external_torque.get(1299) + Vec3(4.0, 5.0, 6.0))).norm() < 1e-14);
+}
+
 namespace {
 /// VelocityVerlet without its fused pass (before_force_packed): Simulation then packs the pair
 /// kernels' records in a pass of its own.

@@ -77,7 +77,7 @@ struct PhaseTimes {
   double narrow = 0.0;        ///< contact tests of the near list (or chunk), with the prefetch
                               ///< of the contacts' histories
   double pairs = 0.0;         ///< pair kernel and accumulation of the contacts found
-  double pair_wait = 0.0;     ///< waiting for the team before the force sums
+  double pair_wait = 0.0;     ///< waiting for the team (after pairs and walls) before the sums
   double sums = 0.0;          ///< the force sums (and the barrier that ends them)
   double walls = 0.0;         ///< particle-wall contacts (the thread's particles)
 };

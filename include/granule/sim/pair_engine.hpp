@@ -1,20 +1,17 @@
 // SPDX-License-Identifier: MIT
 #pragma once
 // The pair engine: sphere-sphere forces of one force evaluation, and its caches (thread chunks,
-// near lists, accumulation buffers). Each step the particles' kinematics are packed into one
-// AoS record per particle (simd/records.hpp; written by the integrator's drift pass when it
-// has before_force_packed, else here) and the candidate list is split into one contiguous
-// chunk per thread. Each thread, slice by slice of its chunk (or of the chunk's near list),
+// near lists). Each step the particles' kinematics are packed into one AoS record per particle
+// (simd/records.hpp; written by the integrator's drift pass when it has before_force_packed,
+// else here) and the candidate list is split into one contiguous chunk per thread. Each
+// thread, slice by slice of its chunk (or of the chunk's near list),
 //   1. keeps the touching candidates (the others lose their history),
 //   2. evaluates them, simd::width at a time with the batched kernel (KernelPolicy::simd and a
 //      BatchedContactModel) or one at a time through Model::evaluate (the scalar reference),
-//   3. accumulates f_i += F, f_j -= F (Newton's third law written out) into its own AoS buffer
-//      (force and torque of a particle in one cache line), of which the sums read only the
-//      sub-blocks of 16 particles its chunk's candidates touch (after a spatial reorder, the
-//      chunk's own index range and a thin halo);
-// then, particle by particle, F = m g + F_ext + the buffers in thread order, clearing the
-// buffers for the next step. The sums are thus race-free and, for a given thread count,
-// identical run to run. Why each of these choices (bench/README.md, "Design decisions").
+//   3. adds f_i += F, f_j -= F (Newton's third law written out) to its own records in the
+//      force buffers (sim/force_buffers.hpp), which the host's sums drain after the walls'
+//      contacts were added to the same records.
+// Why each of these choices (bench/README.md, "Design decisions").
 #include <granule/core/concepts.hpp>
 #include <granule/core/contact_geometry.hpp>
 #include <granule/core/contact_store.hpp>
@@ -22,6 +19,7 @@
 #include <granule/core/types.hpp>
 #include <granule/parallel/omp.hpp>
 #include <granule/sim/config.hpp>
+#include <granule/sim/force_buffers.hpp>
 #include <granule/sim/state.hpp>
 #include <granule/simd/narrow_phase.hpp>
 #include <granule/simd/pair_kernel.hpp>
@@ -44,15 +42,11 @@ class PairEngine {
 
   /// One thread's buffers (own cache lines: no false sharing between threads).
   struct alignas(64) Scratch {
-    aligned_vector<double> acc;           // simd::acc_stride doubles per particle
     std::vector<std::uint32_t> contacts;  // touching candidates of this thread's chunk
     std::vector<std::uint32_t> near_k;    // near candidates of the chunk (candidate numbers)
     std::vector<PairIndex> near_pairs;    // and their particle pairs, packed
     std::size_t near_count = 0;
     std::size_t count = 0;                // contacts found
-    std::vector<std::uint32_t> touched;   // per block of 512 particles: the sub-blocks of 16
-                                          // the chunk's candidates touch (bit s: [16 s, 16 s + 16))
-    bool acc_clean = false;               // acc is all zeros (the sums of the last step zeroed it)
     PhaseTimes phase;                     // this thread's phases (Config::phase_timing)
   };
 
@@ -115,11 +109,11 @@ class PairEngine {
     return contacts;
   }
 
-  /// Thread t of a team: its chunk's contacts, then (after a barrier) its share of the sums
-  /// F = m g + F_ext + contacts, T = T_ext + contacts, into the force and torque columns.
+  /// Thread t: its chunk's contacts, added to its records in the force buffers (opened here;
+  /// the host drains them with the sums after the walls' contacts).
   template <bool Commit>
-  void forces(const ForcePass<Model>& p, PairContactStore<History>& hist, std::span<const PairIndex> pairs, int t,
-              int team) {
+  void forces(const ForcePass<Model>& p, PairContactStore<History>& hist, std::span<const PairIndex> pairs,
+              ForceBuffers& buffers, int t) {
     constexpr std::size_t AS = simd::acc_stride;
     ParticleStore& ps = p.ps;
     const std::size_t n = ps.size();
@@ -128,27 +122,9 @@ class PairEngine {
     Scratch& sc = scratch_[static_cast<std::size_t>(t)];
     const parallel::Range range{chunk_bounds_[static_cast<std::size_t>(t)],
                                 chunk_bounds_[static_cast<std::size_t>(t) + 1]};
-
-    // the parts of the buffer this chunk's candidates can touch (recomputed when the list
-    // changed): per block of the sum loop, a bit per sub-block of 16 particles
-    constexpr std::size_t block = 512, sub = block / 32;
-    if (chunks_stale_) {
-      sc.touched.assign((n + block - 1) / block, 0u);
-      for (std::size_t k = range.begin; k < range.end; ++k) {
-        sc.touched[pairs[k].i / block] |= 1u << (pairs[k].i % block / sub);
-        sc.touched[pairs[k].j / block] |= 1u << (pairs[k].j % block / sub);
-      }
-    }
-    // The sum loop below zeroes every record it reads, so the buffer is all zeros at the start
-    // of a step; it is cleared in full only when that did not happen (first step, growth, an
-    // interrupted step).
-    if (sc.acc.size() < n * AS) {
-      sc.acc.resize(n * AS);
-      sc.acc_clean = false;
-    }
-    if (!sc.acc_clean) std::fill(sc.acc.begin(), sc.acc.end(), 0.0);
-    sc.acc_clean = false;
-    double* acc = sc.acc.data();
+    // the records this chunk's candidates can touch (recomputed when the list changed)
+    if (chunks_stale_) buffers.mark_pairs(t, pairs, range.begin, range.end, n);
+    double* acc = buffers.open(t, n);
 
     // 1. touching candidates (a contact that ended loses its history: the pass touches the
     // ones that go on, PairContactStore::begin_pass); with near lists, only the near
@@ -200,16 +176,7 @@ class PairEngine {
       if (batched) b = batches<Commit>(p, hist, pairs, sc, acc, b, cnt, true);
     sc.count = cnt;
     for (; b < cnt; ++b) scalar<Commit>(p, hist, pairs, sc.contacts[b], acc);
-    if (timing) clk = detail::lap(sc.phase.pairs, clk);
-
-    if (team > 1) {
-      GRANULE_OMP_BARRIER
-    }
-    if (timing) clk = detail::lap(sc.phase.pair_wait, clk);
-    sums(ps, p.cfg.gravity, team, block, sub);
-    // (after the loop's barrier every thread's touched records are zero; no other was written)
-    sc.acc_clean = true;
-    if (timing) detail::lap(sc.phase.sums, clk);
+    if (timing) detail::lap(sc.phase.pairs, clk);
   }
 
  private:
@@ -268,51 +235,6 @@ class PairEngine {
     near_margin_ = margin;
     save_positions(ps, near_x0_);
     near_moved_ = 0.0;
-  }
-
-  /// The sums of a team member: its share of the blocks of 512 particles, each set to
-  /// m g + F_ext plus thread 0's records, then the other threads' records in thread order
-  /// over the sub-blocks their candidates touch (the other records are zero: skipping them
-  /// changes no sum); the records read are cleared.
-  void sums(ParticleStore& ps, const Vec3& gravity, int team, std::size_t block, std::size_t sub) {
-    const std::size_t n = ps.size();
-    double* const cols[6] = {ps.force.col(0), ps.force.col(1), ps.force.col(2),
-                             ps.torque.col(0), ps.torque.col(1), ps.torque.col(2)};
-    const double* const base[6] = {ps.external_force.col(0),  ps.external_force.col(1),  ps.external_force.col(2),
-                                   ps.external_torque.col(0), ps.external_torque.col(1), ps.external_torque.col(2)};
-    const double* m = ps.mass.data();
-    const double g[3] = {gravity.x(), gravity.y(), gravity.z()};
-    GRANULE_OMP_FOR
-    for (std::size_t b0 = 0; b0 < n; b0 += block) {
-      const std::size_t b1 = std::min(n, b0 + block);
-      // runs of sub-blocks: those thread 0's candidates touch get m g + F_ext and thread 0's
-      // sums in one pass, the others m g + F_ext alone
-      const std::uint32_t m0 = scratch_[0].touched[b0 / block];
-      for (std::size_t s0 = 0; b0 + sub * s0 < b1;) {
-        const bool on = (m0 >> s0) & 1u;
-        std::size_t s1 = s0 + 1;
-        while (s1 < 32 && ((m0 >> s1) & 1u) == on) ++s1;
-        const std::size_t lo = b0 + sub * s0, hi = std::min(b1, b0 + sub * s1);
-        if (on) {
-          simd::set_and_drain(scratch_[0].acc.data(), lo, hi, cols, base, m, g);
-        } else {
-          simd::sum_columns<simd::SumMode::set>(nullptr, lo, hi, cols, base, m, g);
-        }
-        s0 = s1;
-      }
-      for (int u = 1; u < team; ++u) {
-        Scratch& o = scratch_[static_cast<std::size_t>(u)];
-        std::uint32_t bits = o.touched[b0 / block];
-        while (bits != 0) {  // each run of touched sub-blocks in one call
-          const int s0 = __builtin_ctz(bits);
-          const int s1 = s0 + __builtin_ctzll(~(static_cast<std::uint64_t>(bits) >> s0));
-          bits = s1 >= 32 ? 0u : bits & ~((1u << s1) - 1u);
-          const std::size_t lo = b0 + sub * static_cast<std::size_t>(s0);
-          const std::size_t hi = std::min(b1, b0 + sub * static_cast<std::size_t>(s1));
-          simd::drain_accumulators(o.acc.data(), lo, hi, cols);
-        }
-      }
-    }
   }
 
   /// The scalar reference kernel for candidate k (known to touch).

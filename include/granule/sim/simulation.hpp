@@ -3,11 +3,13 @@
 // Simulation<Model, Integrator, Search, Walls>: the host of the policies and of the engines.
 // It holds the policies by value, the physical state (sim/state.hpp: particles, materials,
 // contact histories, clock, domain) and two engines (sim/pair_engine.hpp, sim/wall_engine.hpp)
-// with their caches; the guards and time-step checks are in sim/guards.hpp.
+// with their caches, which add every contact force to one set of force buffers
+// (sim/force_buffers.hpp); the guards and time-step checks are in sim/guards.hpp.
 // step():  1. integrator.before_force          (VV: half kick + drift)
 //          2. neighbour update; history transferred by id when the list was rebuilt
-//          3. the pair engine: F = m g + F_ext + pair contacts, T = T_ext + pair contacts
-//          4. the wall engine: + wall contacts (per-contact history as for pairs)
+//          3. per thread: the pair engine's contacts, then the wall engine's (per-contact
+//             history as for pairs), into the thread's force buffer
+//          4. the sums: F = m g + F_ext + contacts, T = T_ext + contacts
 //          5. integrator.after_force, t += dt; domain removals and guards
 // No virtual calls; no allocation once buffers have grown (neighbour rebuilds reuse capacity).
 // Before the first step (and after particles are added) a set-up force evaluation runs
@@ -26,6 +28,7 @@
 #include <granule/parallel/omp.hpp>
 #include <granule/sim/config.hpp>
 #include <granule/sim/guards.hpp>
+#include <granule/sim/force_buffers.hpp>
 #include <granule/sim/pair_engine.hpp>
 #include <granule/sim/state.hpp>
 #include <granule/sim/wall_engine.hpp>
@@ -482,16 +485,26 @@ class Simulation {
     pair_engine_.template begin<Commit>(st_.particles, pairs, x0, nt, margin, reach_);
     const ForcePass<Model> pass{st_.particles, kin_.data(), kin_packed_, model_, params_, cfg_,
                                 kernel_in_use() == KernelPolicy::simd};
-    wall_engine_.begin(pass, walls_, st_.wall_histories, nt, pair_engine_.near_margin(), pair_engine_.near_stale(),
-                       reach_);
+    forces_.begin(nt);
+    wall_engine_.begin(pass, walls_, st_.wall_histories, forces_, nt, pair_engine_.near_margin(),
+                       pair_engine_.near_stale(), reach_);
     st_.wall_histories.begin(nt);
     if constexpr (Commit) st_.pair_histories.begin_pass();
+    // each thread: its pair contacts, then its particles' wall contacts, into its force buffer;
+    // after the barrier, its share of the sums of all buffers (sim/force_buffers.hpp)
     parallel::run(nt, [&](int t, int team) {
-      pair_engine_.template forces<Commit>(pass, st_.pair_histories, pairs, t, team);
+      pair_engine_.template forces<Commit>(pass, st_.pair_histories, pairs, forces_, t);
       const bool timing = Commit && cfg_.phase_timing;  // (a set-up pass is not a step)
-      const double clk = timing ? detail::phase_clock() : 0.0;
-      wall_engine_.template forces<Commit>(t, team);  // after the pair sums (the barrier of their loop)
-      if (timing) detail::lap(pair_engine_.phase(t).walls, clk);
+      PhaseTimes& ph = pair_engine_.phase(t);
+      double clk = timing ? detail::phase_clock() : 0.0;
+      wall_engine_.template forces<Commit>(t, team);
+      if (timing) clk = detail::lap(ph.walls, clk);
+      if (team > 1) {
+        GRANULE_OMP_BARRIER
+      }
+      if (timing) clk = detail::lap(ph.pair_wait, clk);
+      forces_.sums(st_.particles, cfg_.gravity, t, team);
+      if (timing) detail::lap(ph.sums, clk);
     });
     st_.wall_histories.end(Commit);
     kin_packed_ = false;
@@ -550,6 +563,7 @@ class Simulation {
   // caches, rebuilt from the state
   PairTable<Params> params_;
   PairEngine<Model> pair_engine_;
+  ForceBuffers forces_;  // the one route of pair and wall forces to the particles
   WallEngine<Model, Walls> wall_engine_;
   PhaseTimes phase_;  // the calling thread's phases (Config::phase_timing)
   int nthreads_ = 1;

@@ -5,9 +5,10 @@
 // and visits the walls in slot order, each wall's contacts in particle order (for planes and
 // revolved walls, after a vectorised pre-test: PlanarWall, RevolvedWall); with the batched
 // kernel they are collected and evaluated simd::width at a time, else one at a time through
-// Model::evaluate. A particle's wall forces are added in slot, then key order by the one thread
-// owning it, so the wall sums do not depend on the thread count; the history store merges the
-// threads' passes back into (slot, particle, key) order.
+// Model::evaluate. A particle's wall forces are added, in slot, then key order, to the record of
+// the one thread owning it in the force buffers (sim/force_buffers.hpp), after that thread's
+// pair contacts: pairs and walls reach the particles through the same sums. The history store
+// merges the threads' passes back into (slot, particle, key) order.
 #include <granule/core/concepts.hpp>
 #include <granule/core/contact_geometry.hpp>
 #include <granule/core/contact_store.hpp>
@@ -17,6 +18,7 @@
 #include <granule/geometry/wall_contact.hpp>
 #include <granule/parallel/omp.hpp>
 #include <granule/sim/config.hpp>
+#include <granule/sim/force_buffers.hpp>
 #include <granule/sim/state.hpp>
 #include <granule/simd/pair_kernel.hpp>
 #include <granule/simd/records.hpp>
@@ -38,11 +40,12 @@ class WallEngine {
 
   /// Before the force region, on the calling thread: binds the pass (particles, records,
   /// model, parameters), the walls and their history store until end(), the near lists'
-  /// state (margin 0: no near lists; stale: they are rebuilt this step, so are the wall lists)
-  /// and the model's reach (RangedContactModel: contacts up to that gap; 0 otherwise).
-  void begin(const ForcePass<Model>& p, const Walls& walls, WallContactStore<History>& hist, int nt,
-             double near_margin, bool near_stale, double reach) {
-    p_ = &p, walls_ = &walls, hist_ = &hist;
+  /// state (margin 0: no near lists; stale: they are rebuilt this step, so are the wall lists),
+  /// the model's reach (RangedContactModel: contacts up to that gap; 0 otherwise) and the force
+  /// buffers the contacts are added to.
+  void begin(const ForcePass<Model>& p, const Walls& walls, WallContactStore<History>& hist, ForceBuffers& buffers,
+             int nt, double near_margin, bool near_stale, double reach) {
+    p_ = &p, walls_ = &walls, hist_ = &hist, buffers_ = &buffers;
     near_margin_ = near_margin, near_stale_ = near_stale, reach_ = reach;
     if (scratch_.size() < static_cast<std::size_t>(nt)) scratch_.resize(static_cast<std::size_t>(nt));
     near_wall_.resize(p.ps.size());
@@ -50,14 +53,14 @@ class WallEngine {
   }
   /// After the force region: returns the wall contacts found.
   std::size_t end(int nt) {
-    p_ = nullptr, walls_ = nullptr, hist_ = nullptr;
+    p_ = nullptr, walls_ = nullptr, hist_ = nullptr, buffers_ = nullptr;
     std::size_t contacts = 0;
     for (int t = 0; t < nt; ++t) contacts += scratch_[static_cast<std::size_t>(t)].wall_contacts;
     return contacts;
   }
 
-  /// Thread t of a team: the contacts of its particles with every enabled wall, added to their
-  /// force and torque columns.
+  /// Thread t of a team: the contacts of its particles with every enabled wall, added to its
+  /// records in the force buffers (opened by the pair engine's pass of this thread).
   template <bool Commit>
   void forces(int t, int team) {
     const std::size_t n = ps().size();
@@ -372,7 +375,7 @@ class WallEngine {
     g.update_history = Commit;  // the set-up pass: LIGGGHTS shearupdate = 0
     const ContactResult<double> res =
         p_->model.evaluate(g, p_->params(ps().material[c.i], wmat), hist_->pending(t, c.hist));
-    simd::accumulate_wall(columns().data(), c.i, res);
+    buffers_->add_wall(t, c.i, res);
   }
 
   /// The batched wall kernel over the current wall's hits (wall material wmat): simd::width at a
@@ -448,18 +451,13 @@ class WallEngine {
       }
       simd::evaluate_geometry<Commit>(p_->model, p_->params(mat[hit[0].i], wmat), geometry(hit, count, ii), hp, count,
                                       out);
-      simd::accumulate_wall_batch(columns().data(), ii, out, count);
+      buffers_->add_wall_batch(t, ii, out, count);
     }
   }
-  /// The force and torque columns the wall contacts are added to.
-  std::array<double*, 6> columns() const {
-    ParticleStore& q = ps();
-    return {q.force.col(0), q.force.col(1), q.force.col(2), q.torque.col(0), q.torque.col(1), q.torque.col(2)};
-  }
-
   const ForcePass<Model>* p_ = nullptr;
   const Walls* walls_ = nullptr;
   WallContactStore<History>* hist_ = nullptr;
+  ForceBuffers* buffers_ = nullptr;
   double near_margin_ = 0.0;
   bool near_stale_ = true;
   double reach_ = 0.0;

@@ -488,26 +488,6 @@ inline void accumulate_pair(double* acc, Index i, Index j, const ContactResult<d
   }
 }
 
-/// A sphere-wall contact's result added to particle i's force and torque columns (cols: f_x,
-/// f_y, f_z, t_x, t_y, t_z). Wall contacts are summed by the thread that owns the particle,
-/// after the pair sums, so they need no buffer of their own.
-inline void accumulate_wall(double* const* cols, Index i, const ContactResult<double>& res) {
-  for (int c = 0; c < 3; ++c) {
-    cols[c][i] += res.force[c];
-    cols[3 + c][i] += res.torque_i[c];
-  }
-}
-/// Lanes [0, count) of a wall batch's results, lane by lane (the order of accumulate_wall).
-inline void accumulate_wall_batch(double* const* cols, const Index* ii, const BatchResult& out, std::size_t count) {
-  for (std::size_t l = 0; l < count; ++l) {
-    const Index i = ii[l];
-    for (int c = 0; c < 3; ++c) {
-      cols[c][i] += out.force[c][l];
-      cols[3 + c][i] += out.torque_i[c][l];
-    }
-  }
-}
-
 #if defined(__AVX512F__)
 /// Eight accumulation records from a as columns (c[k][l] = a[acc_stride l + k]; c[6], c[7] the
 /// padding), the records cleared for the next step.
