@@ -19,14 +19,15 @@ if(GRANULE_BUILD_TESTS)
     # the example's unit tests (tests/*.cpp): one doctest executable, one ctest entry per file
     # (doctest's --source-file filter); an entry that runs no test case fails
     add_executable(hall_flow_tests tests/main.cpp tests/test_case_file.cpp tests/test_psd.cpp
-                   tests/test_run_state.cpp)
+                   tests/test_run_state.cpp tests/test_robustness.cpp)
     target_link_libraries(hall_flow_tests PRIVATE doctest::doctest granule::granule
                           nlohmann_json::nlohmann_json granule_project_options)
     target_compile_features(hall_flow_tests PRIVATE cxx_std_20)
     granule_enable_warnings(hall_flow_tests)
     foreach(_t "case_file|case file parsing and validation"
                "psd|size distribution: split log-normal, equal-volume classes, sampling"
-               "run_state|run state: checkpoint serialisation round trip")
+               "run_state|run state: checkpoint serialisation round trip"
+               "robustness|hostile input: file limits, nesting depth, key ranges, failed analyses, checkpoint binding and state checks")
       string(REPLACE "|" ";" _t "${_t}")
       list(GET _t 0 _file)
       list(GET _t 1 _name)

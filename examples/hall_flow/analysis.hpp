@@ -10,7 +10,9 @@
 #include <granule/analysis/mass_flow.hpp>
 #include <granule/granule.hpp>
 #include <random>
+#include <exception>
 #include <span>
+#include <string>
 #include <unordered_map>
 #include <vector>
 
@@ -90,6 +92,29 @@ inline granule::ReposeResult heap_angle(const HallCase& c, const Geometry& g,
   o.fit_lo = c.aor_fit_lo;
   o.fit_hi = c.aor_fit_hi;
   return granule::angle_of_repose(x, y, z, r, g.z_plate, o);
+}
+
+/// An analysis's result, or why it failed.
+struct AnalysisOutcome {
+  granule::ReposeResult result;  ///< invalid when the analysis failed
+  std::string error;             ///< empty: it ran
+};
+
+/// heap_angle(), never throwing: a failure (an allocation the grid cannot get, a bad value) comes
+/// back as the outcome's error, so the run's other outputs are still written.
+inline AnalysisOutcome guarded_heap_angle(const HallCase& c, const Geometry& g,
+                                          const std::vector<Sphere>& s) noexcept {
+  AnalysisOutcome o;
+  try {
+    o.result = heap_angle(c, g, s);
+  } catch (const std::exception& e) {
+    o.result = granule::ReposeResult{};
+    o.error = std::string("angle of repose failed: ") + e.what();
+  } catch (...) {
+    o.result = granule::ReposeResult{};
+    o.error = "angle of repose failed";
+  }
+  return o;
 }
 
 /// Particle count rate [1/s]: the least-squares slope of the cumulative count over the window of

@@ -273,6 +273,35 @@ inline std::string suggest(std::string_view name) {
 }
 }  // namespace detail
 
+/// Deepest nesting of arrays and objects a case text may have (the JSON library's printing and
+/// error reporting recurse once per level: deep nesting would exhaust the stack).
+inline constexpr std::size_t kMaxJsonDepth = 64;
+
+/// Empty when no array or object in `text` lies deeper than max_depth (strings and their
+/// escapes skipped); else the one-line reason, with the byte offset where the limit is passed.
+inline std::string json_depth_error(std::string_view text, std::size_t max_depth = kMaxJsonDepth) {
+  std::size_t depth = 0;
+  bool in_string = false;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char ch = text[i];
+    if (in_string) {
+      if (ch == '\\')
+        ++i;
+      else if (ch == '"')
+        in_string = false;
+    } else if (ch == '"') {
+      in_string = true;
+    } else if (ch == '[' || ch == '{') {
+      if (++depth > max_depth)
+        return "arrays and objects nested deeper than " + std::to_string(max_depth) +
+               " levels (at byte " + std::to_string(i) + ")";
+    } else if ((ch == ']' || ch == '}') && depth > 0) {
+      --depth;
+    }
+  }
+  return {};
+}
+
 /// Sets one key from a JSON value (type-checked; ranges are checked by validate()).
 inline void set_key(HallCase& c, std::string_view name, const nlohmann::json& v) {
   const KeyDef* k = find_key(name);
@@ -408,10 +437,65 @@ inline void apply_json(HallCase& c, const nlohmann::json& j) {
 /// Parses a `--set key=value` value: JSON if it parses (numbers, true, null, "quoted"), else a
 /// plain string.
 inline nlohmann::json parse_set_value(std::string_view text) {
+  if (!json_depth_error(text).empty()) return nlohmann::json(std::string(text));  // never parsed
   nlohmann::json v = nlohmann::json::parse(text, nullptr, false);
   if (v.is_discarded()) return nlohmann::json(std::string(text));
   return v;
 }
+
+/// The documented range of a numeric key: lo <= value <= hi (for an optional key, when set).
+/// Every numeric key has one (tests/test_case_file.cpp checks it): physical bounds wide enough
+/// for any powder and funnel of the lab, narrow enough that no value makes the run allocate more
+/// than a machine has (the limits derived from several keys are in validate()).
+struct KeyRange {
+  double lo, hi;
+};
+inline std::optional<KeyRange> key_range(std::string_view name) {
+  struct Row {
+    const char* name;
+    KeyRange r;
+  };
+  static const Row rows[] = {
+      {"orifice_diameter_m", {1e-5, 1.0}},  {"cone_half_angle_deg", {0.1, 89.9}},
+      {"top_radius_m", {1e-5, 1.0}},        {"cylinder_height_m", {0.0, 1.0}},
+      {"throat_length_m", {0.0, 1.0}},      {"plug_radius_m", {1e-5, 1.0}},
+      {"drop_height_m", {1e-5, 1.0}},       {"plate_half_width_m", {1e-5, 1.0}},
+      {"count_depth_m", {1e-7, 1.0}},       {"count_radius_m", {1e-7, 1.0}},
+      {"domain_half_width_m", {1e-5, 1.0}}, {"domain_margin_m", {0.0, 1.0}},
+      {"geometry_scale", {1e-3, 1e3}},      {"d10_m", {1e-8, 0.1}},
+      {"d50_m", {1e-8, 0.1}},               {"d90_m", {1e-8, 0.1}},
+      {"particle_scale", {1e-3, 1e6}},      {"psd_classes", {0, 1000}},
+      {"psd_q_min", {0.0, 1.0}},            {"psd_q_max", {0.0, 1.0}},
+      {"particles", {1, 1e7}},              {"seed", {-9.2e18, 9.2e18}},
+      {"fill_bottom_m", {0.0, 1.0}},        {"fill_top_m", {1e-6, 1.0}},
+      {"young_pa", {1e3, 1e13}},            {"poisson", {-0.999, 0.499}},
+      {"density_kg_m3", {1.0, 1e5}},        {"restitution", {1e-6, 1.0}},
+      {"sliding", {0.0, 10.0}},             {"rolling", {0.0, 10.0}},
+      {"wall_restitution", {1e-6, 1.0}},    {"wall_sliding", {0.0, 10.0}},
+      {"wall_rolling", {0.0, 10.0}},        {"dt_s", {0.0, 1e-2}},
+      {"dt_rayleigh_fraction", {0.0, 1.0}}, {"dt_warn_fraction", {1e-6, 10.0}},
+      {"dt_error_fraction", {1e-6, 10.0}},  {"skin_m", {1e-9, 0.1}},
+      {"threads", {1, 1024}},               {"gravity_m_s2", {1e-3, 1e4}},
+      {"ke_stop_j", {1e-40, 1.0}},          {"check_every_steps", {1, 1e9}},
+      {"settle_max_s", {0.0, 100.0}},       {"discharge_max_s", {0.0, 100.0}},
+      {"heap_max_s", {0.0, 100.0}},         {"stop_at_s", {0.0, 1000.0}},
+      {"flow_interval_s", {1e-7, 1.0}},     {"steady_lo", {0.0, 1.0}},
+      {"steady_hi", {0.0, 1.0}},            {"beverloo_k", {0.0, 10.0}},
+      {"hall_orifice_m", {1e-5, 1.0}},      {"hall_mass_g", {1e-3, 1e4}},
+      {"bulk_density_kg_m3", {0.0, 1e5}},   {"aor_sectors", {1, 360}},
+      {"aor_bin_d50", {0.05, 100.0}},       {"aor_foot_d50", {0.0, 100.0}},
+      {"aor_fit_lo", {0.0, 1.0}},           {"aor_fit_hi", {0.0, 1.0}},
+      {"vtk_every_s", {0.0, 1000.0}},       {"progress_every_s", {0.0, 1e6}},
+  };
+  for (const Row& r : rows)
+    if (name == r.name) return r.r;
+  return std::nullopt;
+}
+
+/// Upper bounds on what several keys together make the run allocate (validate() refuses more).
+inline constexpr double kMaxAorCells = 1e7;      ///< angle-of-repose grid: sectors x radial bins
+inline constexpr double kMaxFlowSamples = 1e7;   ///< flow record entries
+inline constexpr double kMaxVtkFrames = 1e5;     ///< ParaView snapshots of one run
 
 /// Range and consistency checks; throws CaseError naming the first bad key.
 inline void validate(const HallCase& c) {
@@ -502,8 +586,8 @@ inline void validate(const HallCase& c) {
   if (c.psd_classes == 0 && !(c.psd_q_min > 0 && c.psd_q_min < c.psd_q_max && c.psd_q_max < 1))
     throw CaseError("psd_q_min", num(c.psd_q_min),
                     "continuous sampling needs 0 < psd_q_min < psd_q_max < 1");
-  if (c.particles < 1 || c.particles > 50'000'000)
-    throw CaseError("particles", std::to_string(c.particles), "must lie in [1, 5e7]");
+  if (c.particles < 1 || c.particles > 10'000'000)
+    throw CaseError("particles", std::to_string(c.particles), "must lie in [1, 1e7]");
   if (c.threads < 1 || c.threads > 1024)
     throw CaseError("threads", std::to_string(c.threads), "must lie in [1, 1024]");
   if (c.check_every_steps < 1)
@@ -537,12 +621,58 @@ inline void validate(const HallCase& c) {
     throw CaseError(
         "orifice_diameter_m", num(c.orifice_diameter_m),
         "orifice (x geometry_scale) is smaller than the simulated D90 " + num(d90_sim) + " m");
+  // every numeric key within its documented range (key_range)
+  for (const KeyDef& k : keys()) {
+    const std::optional<KeyRange> r = key_range(k.name);
+    if (!r) continue;
+    std::optional<double> v;
+    std::visit(
+        [&](auto m) {
+          using T = std::remove_cvref_t<decltype(c.*m)>;
+          if constexpr (std::is_same_v<T, double>)
+            v = c.*m;
+          else if constexpr (std::is_same_v<T, std::int64_t>)
+            v = static_cast<double>(c.*m);
+          else if constexpr (std::is_same_v<T, std::optional<double>>)
+            v = c.*m;
+        },
+        k.member);
+    if (v && !(std::isfinite(*v) && *v >= r->lo && *v <= r->hi))
+      throw CaseError(k.name, num(*v), "must lie in [" + num(r->lo) + ", " + num(r->hi) + "]");
+  }
+  // what several keys together make the run allocate
+  const double d50_sim = c.d50_m * c.particle_scale;
+  // particles stay within |x|, |y| <= the domain half width (others are deleted): no heap
+  // particle lies farther than the square's diagonal from the heap's axis
+  const double heap_reach = 2 * std::sqrt(2.0) * c.domain_half_width_m * c.geometry_scale;
+  const double aor_cells =
+      static_cast<double>(c.aor_sectors) * (heap_reach / (c.aor_bin_d50 * d50_sim) + 1);
+  if (!(aor_cells <= kMaxAorCells))
+    throw CaseError("aor_bin_d50", num(c.aor_bin_d50),
+                    "the angle-of-repose grid would have " + num(aor_cells) +
+                        " cells (aor_sectors x heap reach / bin), more than " + num(kMaxAorCells) +
+                        "; use wider bins or fewer sectors");
+  const double samples = (c.discharge_max_s + c.heap_max_s) / c.flow_interval_s;
+  if (!(samples <= kMaxFlowSamples))
+    throw CaseError("flow_interval_s", num(c.flow_interval_s),
+                    "the flow record would hold up to " + num(samples) + " samples, more than " +
+                        num(kMaxFlowSamples) + "; use a longer interval");
+  const double frames =
+      c.vtk_every_s > 0
+          ? (c.settle_max_s + c.discharge_max_s + c.heap_max_s) / c.vtk_every_s + 2
+          : 0.0;
+  if (!(frames <= kMaxVtkFrames))
+    throw CaseError("vtk_every_s", num(c.vtk_every_s),
+                    "up to " + num(frames) + " ParaView snapshots, more than " +
+                        num(kMaxVtkFrames) + "; use a longer interval (or 0: none)");
 }
 
 /// Parses and validates a JSON case text on top of `base` (default: the struct defaults, or the
 /// preset the text names). Throws CaseError with a one-line message on any bad input.
 inline HallCase parse_case(std::string_view json_text,
                            std::optional<HallCase> base = std::nullopt) {
+  if (const std::string deep = json_depth_error(json_text); !deep.empty())
+    throw CaseError("case", "", "invalid JSON: " + deep);
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(json_text);

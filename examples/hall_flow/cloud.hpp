@@ -17,6 +17,7 @@
 
 #include "case_file.hpp"
 #include "geometry.hpp"
+#include "input_files.hpp"
 #include "psd.hpp"
 
 namespace hall {
@@ -26,9 +27,9 @@ struct Sphere {
 };
 
 /// Reads 'id x y z radius' lines (SI); '#' starts a comment.
+/// The file must be a readable, non-empty regular file or device of at most kMaxCloudBytes.
 inline std::vector<Sphere> read_cloud(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw CaseError("cloud_file", path, "cannot open the file");
+  std::istringstream in(read_input_file("cloud_file", path, kMaxCloudBytes));
   std::vector<Sphere> s;
   std::string line;
   std::size_t ln = 0;

@@ -24,6 +24,7 @@
 #include <granule/analysis/mass_flow.hpp>
 #include <granule/granule.hpp>
 #include <granule/io/checkpoint.hpp>
+#include <unistd.h>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -33,7 +34,9 @@
 #include "cloud.hpp"
 #include "geometry.hpp"
 #include "outputs.hpp"
+#include "input_files.hpp"
 #include "psd.hpp"
+#include "run_binding.hpp"
 #include "run_state.hpp"
 #include "walls.hpp"
 
@@ -86,6 +89,8 @@ class HallRunT {
   }
 
   /// Builds walls and particles, checks the time step and the orifice against the particles.
+  /// Writes no file (a resume must not touch the outputs before its checkpoint is loaded): a
+  /// fresh run then calls start_outputs().
   void setup() {
     using namespace granule;
     const HallCase& c = case_;
@@ -94,7 +99,9 @@ class HallRunT {
     std::vector<Sphere> cloud;
     if (!c.cloud_file.empty()) {
       cloud = read_cloud(c.cloud_file);
+      check_memory(cloud.size(), "cloud_file", c.cloud_file);
     } else {
+      check_memory(static_cast<std::size_t>(c.particles), "particles", std::to_string(c.particles));
       const auto radii = generate_radii(c, facts_.classes);
       const double fill0 =
           std::min(g_.fill_hi, g_.z_top - *std::max_element(radii.begin(), radii.end()));
@@ -139,9 +146,11 @@ class HallRunT {
     // walls: cone, cylinder on top, optional throat, plug at the exit, base plate; or the funnel
     // and plug as triangle meshes (geometry = stl), the plate staying analytic
     if (c.geometry == "stl") {
-      for (const char* f : {"/funnel.stl", "/plug.stl"})
+      for (const char* f : {"/funnel.stl", "/plug.stl"}) {
         if (!std::filesystem::exists(c.stl_dir + f))
           throw CaseError("stl_dir", c.stl_dir, std::string("no ") + (f + 1) + " in this folder");
+        check_input_file("stl_dir", c.stl_dir + f, kMaxStlBytes);
+      }
       sim_.add_wall(Mesh::from_stl(c.stl_dir + "/funnel.stl"), wm);
       plug_ = sim_.add_wall(Mesh::from_stl(c.stl_dir + "/plug.stl"), wm);
     } else {
@@ -184,14 +193,36 @@ class HallRunT {
     st_.counter = MassFlowCounter(g_.z_count, 0.0, 0.0, g_.r_count);
     st_.in_funnel_prev = count_in_funnel(sim_.particles(), g_);
     std::filesystem::create_directories(out_);
-    if (c.vtk_every_s > 0) {
-      std::filesystem::create_directories(out_ + "/vtk");
-      write_surfaces(out_, g_, vtk_encoding(case_));
-      snapshot();  // the starting cloud, at t = 0
-    }
+    if (c.vtk_every_s > 0) std::filesystem::create_directories(out_ + "/vtk");
     wall0_ = std::chrono::steady_clock::now();
     progress_.start(wall0_);
   }
+
+  /// The first outputs of a fresh run: funnel.vtp, plug.vtp and the starting cloud as snapshot 0
+  /// (when vtk_every_s > 0).
+  void start_outputs() {
+    if (case_.vtk_every_s > 0) {
+      write_surfaces(out_, g_, vtk_encoding(case_));
+      snapshot();  // the starting cloud, at t = 0
+    }
+  }
+
+  /// Refuses a particle count whose memory (about kBytesPerParticle each) exceeds the machine's.
+  static void check_memory(std::size_t n, const char* key, const std::string& value) {
+    const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGE_SIZE);
+    if (pages <= 0 || page <= 0) return;
+    const double have = static_cast<double>(pages) * static_cast<double>(page);
+    const double need = static_cast<double>(n) * kBytesPerParticle;
+    if (need > have) {
+      char why[200];
+      std::snprintf(why, sizeof why,
+                    "%zu particles need about %.3g GB of memory, more than this machine's %.3g GB",
+                    n, need * 1e-9, have * 1e-9);
+      throw CaseError(key, value, why);
+    }
+  }
+  /// A generous estimate of a particle's memory in a run (fields, neighbour list, histories).
+  static constexpr double kBytesPerParticle = 4096;
 
   /// One time step and its bookkeeping; false once the run has ended.
   bool advance() {
@@ -223,15 +254,23 @@ class HallRunT {
 
   // ---- checkpoint / restart ---------------------------------------------------------------
   /// Writes DIR's checkpoint: the whole simulation plus this run's RunState (run_state.hpp:
-  /// serialize), atomically (granule::save_checkpoint).
+  /// serialize) and what the run is bound to (run_binding.hpp: inputs, arithmetic, threads),
+  /// atomically (granule::save_checkpoint).
   void save_checkpoint(const std::string& path) {
-    granule::save_checkpoint(path, sim_, state_bytes(st_));
+    std::vector<std::byte> user = state_bytes(st_);
+    append_binding(user, make_binding(case_));
+    granule::save_checkpoint(path, sim_, user);
   }
-  /// Restores a checkpoint written by save_checkpoint into a run set up from the same case.
+  /// Restores a checkpoint written by save_checkpoint into a run set up from the same case (the
+  /// caller compares the bindings first: read_binding, binding_mismatch). The restored run state
+  /// is validated (validate_state) before it replaces this run's.
   void load_checkpoint(const std::string& path) {
     const std::vector<std::byte> user = granule::load_checkpoint(path, sim_);
+    const auto [state, binding] = split_binding(user);
+    if (!binding) throw granule::CheckpointError("checkpoint: no run binding in the user section");
     RunState s = st_;  // the counting disc (plane, centre, radius) comes from the case
-    read_state(user, s);
+    read_state(state, s);
+    validate_state(s, sim_.steps(), sim_.time(), facts_.created);
     st_ = std::move(s);
     // the collection file lists exactly the restored frames
     if (case_.vtk_every_s > 0) write_collection(out_, st_.pvd);
@@ -248,18 +287,21 @@ class HallRunT {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0_).count();
   }
 
+  /// The summary; an analysis that fails (the angle of repose throwing) leaves its results
+  /// null and its message under analysis_errors, and every other result in place.
   nlohmann::json summary(double wall_time) const {
-    return summary_json(case_, g_, st_, facts_, angle_of_repose(), sim_.time(), sim_.steps(),
-                        wall_time);
+    const AnalysisOutcome aor = angle_of_repose();
+    return summary_json(case_, g_, st_, facts_, aor.result, sim_.time(), sim_.steps(), wall_time,
+                        aor.error);
   }
 
-  granule::ReposeResult angle_of_repose() const {
+  AnalysisOutcome angle_of_repose() const {
     const auto& ps = sim_.particles();
     std::vector<Sphere> s;
     for (std::size_t i = 0; i < ps.size(); ++i)
       s.push_back(
           {ps.position.col(0)[i], ps.position.col(1)[i], ps.position.col(2)[i], ps.radius[i]});
-    return heap_angle(case_, g_, s);
+    return guarded_heap_angle(case_, g_, s);
   }
 
   void write_outputs(const nlohmann::json& summary) const {

@@ -2,7 +2,11 @@
 // hall_flow: the virtual Hall flow meter (ASTM B213 funnel) on granule.
 //   hall_flow --preset NAME --out DIR [--case FILE] [--set key=value ...]
 // Precedence: preset < case file < --set. Exit status: 0 success; 2 bad input or usage (one
-// line naming the key); 3 the powder clogged (outputs are still written); 1 any other failure.
+// line naming the key or path; also: the output directory is locked by another run, or holds a
+// checkpoint a fresh run would orphan, or a checkpoint bound to other inputs); 3 the powder
+// clogged (outputs are still written); 1 any other failure (a write error naming the file, an
+// analysis that failed after the other outputs were written); 128 + N after signal N (SIGINT,
+// SIGTERM, SIGHUP, SIGPIPE: a final checkpoint is written, continue with --resume).
 #include <CLI/CLI.hpp>
 #include <csignal>
 #include <cstdio>
@@ -13,6 +17,8 @@
 
 #include "case_file.hpp"
 #include "hall_run.hpp"
+#include "input_files.hpp"
+#include "run_binding.hpp"
 
 #ifndef HALL_FLOW_DATA_DIR
 #define HALL_FLOW_DATA_DIR "data"
@@ -27,9 +33,11 @@ std::string key_table() {
   std::string s = "Keys for --set key=value and case files (JSON object of the same keys):\n";
   const hall::HallCase d = hall::preset("default", HALL_FLOW_DATA_DIR);
   for (const hall::KeyDef& k : hall::keys()) {
-    char line[512];
-    std::snprintf(line, sizeof line, "  %-22s [%s] %s (default: %s)\n", k.name, k.unit, k.help,
-                  hall::get_key(d, k).dump().c_str());
+    char line[768], range[96] = "";
+    if (const auto r = hall::key_range(k.name))
+      std::snprintf(range, sizeof range, "; range %g to %g", r->lo, r->hi);
+    std::snprintf(line, sizeof line, "  %-22s [%s] %s (default: %s%s)\n", k.name, k.unit, k.help,
+                  hall::get_key(d, k).dump().c_str(), range);
     s += line;
   }
   s += "Presets: default (4000 particles, minutes), paper (30 k, x10 particles, dt 1e-6 s),\n"
@@ -87,9 +95,14 @@ void print_table(const nlohmann::json& s) {
 /// --reanalyse DIR: the angle of repose of a finished run, with its own inputs plus --set.
 int reanalyse_heap(const std::string& dir, const std::vector<std::string>& sets) {
   try {
-    std::ifstream f(dir + "/summary.json");
-    if (!f) throw hall::CaseError("--reanalyse", dir, "no summary.json in this directory");
-    nlohmann::json s = nlohmann::json::parse(f, nullptr, false);
+    if (!std::filesystem::exists(dir + "/summary.json"))
+      throw hall::CaseError("--reanalyse", dir, "no summary.json in this directory");
+    const hall::OutputLock lock(dir);
+    const std::string text =
+        hall::read_input_file("--reanalyse", dir + "/summary.json", hall::kMaxCloudBytes);
+    if (!hall::json_depth_error(text).empty())
+      throw hall::CaseError("--reanalyse", dir, "summary.json is not a hall_flow summary");
+    nlohmann::json s = nlohmann::json::parse(text, nullptr, false);
     if (s.is_discarded() || !s.contains("inputs"))
       throw hall::CaseError("--reanalyse", dir, "summary.json is not a hall_flow summary");
     hall::HallCase c = hall::preset(s["inputs"].value("preset", "default"), HALL_FLOW_DATA_DIR);
@@ -104,7 +117,11 @@ int reanalyse_heap(const std::string& dir, const std::vector<std::string>& sets)
     hall::Geometry g = hall::Geometry::from(c);
     if (s.contains("geometry_derived_m"))
       g.z_plate = s["geometry_derived_m"].value("plate_z", g.z_plate);
-    const auto aor = hall::heap_angle(c, g, hall::read_particles_csv(dir + "/final_particles.csv"));
+    const auto outcome =
+        hall::guarded_heap_angle(c, g, hall::read_particles_csv(dir + "/final_particles.csv"));
+    const auto& aor = outcome.result;
+    s["analysis_errors"] = nlohmann::json::object();
+    if (!outcome.error.empty()) s["analysis_errors"]["angle_of_repose"] = outcome.error;
     auto nul = [](double v, bool ok) { return ok ? nlohmann::json(v) : nlohmann::json(nullptr); };
     s["aor_deg"] = {{"min", nul(aor.min_deg, aor.valid)},
                     {"mean", nul(aor.mean_deg, aor.valid)},
@@ -115,7 +132,12 @@ int reanalyse_heap(const std::string& dir, const std::vector<std::string>& sets)
     s["aor_detail"]["particles"] = aor.particles;
     for (const char* k : {"aor_sectors", "aor_bin_d50", "aor_foot_d50", "aor_fit_lo", "aor_fit_hi"})
       s["inputs"][k] = hall::get_key(c, *hall::find_key(k));
-    std::ofstream(dir + "/summary.json") << s.dump(2) << "\n";
+    granule::io::write_file_atomically(dir + "/summary.json", s.dump(2) + "\n");
+    if (!outcome.error.empty()) {
+      std::fprintf(stderr, "hall_flow: failed: %s (summary.json lists it under analysis_errors)\n",
+                   outcome.error.c_str());
+      return 1;
+    }
     if (aor.valid)
       std::printf("%s: angle of repose %.2f deg (min %.2f, max %.2f), foot radius %.4g m\n",
                   dir.c_str(), aor.mean_deg, aor.min_deg, aor.max_deg, aor.foot_radius);
@@ -125,6 +147,9 @@ int reanalyse_heap(const std::string& dir, const std::vector<std::string>& sets)
   } catch (const hall::CaseError& e) {
     std::fprintf(stderr, "hall_flow: error: %s\n", e.what());
     return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "hall_flow: failed: %s\n", e.what());
+    return 1;
   }
 }
 
@@ -156,6 +181,14 @@ int main(int argc, char** argv) {
   app.add_option("--resume", resume_dir,
                  "continue the run in DIR from DIR/checkpoint.bin (same build and thread count), "
                  "to its end or to the next --stop-at");
+  bool force = false, accept_thread_change = false;
+  app.add_flag("--force", force,
+               "start a fresh run in --out DIR even when DIR holds a checkpoint.bin of an earlier "
+               "run (the checkpoint is removed)");
+  app.add_flag("--accept-thread-change", accept_thread_change,
+               "with --resume: continue although --threads differs from the thread count that "
+               "wrote the checkpoint (the run then does not end bit for bit where an "
+               "uninterrupted run ends)");
   app.footer(key_table());
   try {
     app.parse(argc, argv);
@@ -189,11 +222,9 @@ int main(int argc, char** argv) {
     std::string name = preset_name.empty() ? "default" : preset_name;
     std::string text;
     if (!case_file.empty()) {
-      std::ifstream f(case_file);
-      if (!f) throw hall::CaseError("--case", case_file, "cannot open the file");
-      std::stringstream ss;
-      ss << f.rdbuf();
-      text = ss.str();
+      text = hall::read_input_file("--case", case_file, hall::kMaxCaseBytes);
+      if (const std::string deep = hall::json_depth_error(text); !deep.empty())
+        throw hall::CaseError("--case", case_file, "invalid JSON: " + deep);
       const auto j = nlohmann::json::parse(text, nullptr, false);
       if (preset_name.empty() && j.is_object() && j.contains("preset") && j["preset"].is_string())
         name = j["preset"].get<std::string>();
@@ -216,20 +247,52 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "hall_flow: error: %s\n", e.what());
     return 2;
   }
+  // signals stop the run at the next step with a final checkpoint (installed before anything
+  // is written, so a signal at any later moment is handled)
+  for (int sig : {SIGINT, SIGTERM, SIGHUP, SIGPIPE}) std::signal(sig, on_signal);
+  const std::string ckpt = out_dir + "/checkpoint.bin";
+  hall::OutputLock lock;
+  try {
+    std::error_code ec;
+    std::filesystem::create_directories(out_dir, ec);
+    if (ec || !std::filesystem::is_directory(out_dir))
+      throw hall::CaseError("--out", out_dir,
+                            "cannot create the directory" + (ec ? " (" + ec.message() + ")" : ""));
+    lock = hall::OutputLock(out_dir);
+    if (resume_dir.empty() && std::filesystem::exists(ckpt)) {
+      if (!force)
+        throw hall::CaseError("--out", out_dir,
+                              "holds checkpoint.bin of an earlier run: --resume " + out_dir +
+                                  " continues it, --force starts afresh and removes it");
+      std::filesystem::remove(ckpt);
+    }
+    if (!resume_dir.empty()) {
+      const std::string why = hall::binding_mismatch(hall::read_binding(ckpt), hall::make_binding(c),
+                                                     accept_thread_change);
+      if (!why.empty()) throw hall::CaseError("--resume", resume_dir, why);
+    }
+  } catch (const hall::CaseError& e) {
+    std::fprintf(stderr, "hall_flow: error: %s\n", e.what());
+    return 2;
+  } catch (const granule::CheckpointError& e) {
+    std::fprintf(stderr, "hall_flow: error: --resume = %s: %s\n", resume_dir.c_str(), e.what());
+    return 2;
+  } catch (const std::filesystem::filesystem_error& e) {
+    std::fprintf(stderr, "hall_flow: error: --out = %s: %s\n", out_dir.c_str(), e.what());
+    return 2;
+  }
   try {
     // the rolling law is a type: one instantiation per choice
     auto execute = [&](auto& run) -> int {
-      run.setup();
-      const std::string ckpt = out_dir + "/checkpoint.bin";
+      run.setup();  // writes nothing
       if (!resume_dir.empty()) {
-        run.load_checkpoint(ckpt);
+        run.load_checkpoint(ckpt);  // validated; only then are outputs touched
         std::fprintf(stderr, "hall_flow: resumed %s at t = %.6g s (step %llu)\n", out_dir.c_str(),
                      run.sim().time(), static_cast<unsigned long long>(run.sim().steps()));
       } else {
-        std::ofstream(out_dir + "/case.json") << hall::to_json(c).dump(2) << "\n";
+        granule::io::write_file_atomically(out_dir + "/case.json", hall::to_json(c).dump(2) + "\n");
+        run.start_outputs();
       }
-      std::signal(SIGINT, on_signal);
-      std::signal(SIGTERM, on_signal);
       const double dt = run.sim().dt();
       double next_ckpt = checkpoint_every > 0
                              ? (std::floor(run.sim().time() / checkpoint_every + 1e-9) + 1) * checkpoint_every
@@ -263,6 +326,15 @@ int main(int argc, char** argv) {
                              "(continue with --resume %s)\n",
                      static_cast<int>(g_signal), run.sim().time(), ckpt.c_str(), out_dir.c_str());
         return 128 + static_cast<int>(g_signal);
+      }
+      if (!summary["analysis_errors"].empty()) {
+        for (const nlohmann::json& why : summary["analysis_errors"]) {
+          const std::string text = why.is_string() ? why.get<std::string>() : why.dump();
+          std::fprintf(stderr, "hall_flow: failed: %s (the other outputs are written; summary.json "
+                               "lists it under analysis_errors)\n",
+                       text.c_str());
+        }
+        return 1;
       }
       if (status == "stopped") {
         std::printf("hall_flow: stopped at t = %.6g s (step %llu); checkpoint %s; continue with "

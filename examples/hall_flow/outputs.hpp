@@ -16,6 +16,7 @@
 #include <granule/analysis/mass_flow.hpp>
 #include <granule/granule.hpp>
 #include <granule/io/csv.hpp>
+#include <granule/io/output_file.hpp>
 #include <granule/io/vtk.hpp>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -43,7 +44,8 @@ inline double cpu_seconds() {
 /// were measured with, cost, and the inputs.
 inline nlohmann::json summary_json(const HallCase& c, const Geometry& g, const RunState& st,
                                    const SetupFacts& f, const granule::ReposeResult& aor,
-                                   double t_sim, std::uint64_t steps, double wall_time) {
+                                   double t_sim, std::uint64_t steps, double wall_time,
+                                   const std::string& aor_error = {}) {
   using nlohmann::json;
   json j;
   const auto steady = granule::steady_rate(st.flow, c.steady_lo, c.steady_hi);
@@ -72,6 +74,9 @@ inline nlohmann::json summary_json(const HallCase& c, const Geometry& g, const R
   j["aor_deg"] = {{"min", nul(aor.min_deg, aor.valid)},
                   {"mean", nul(aor.mean_deg, aor.valid)},
                   {"max", nul(aor.max_deg, aor.valid)}};
+  // analyses that failed (their results above are null); the others' results stand
+  j["analysis_errors"] = json::object();
+  if (!aor_error.empty()) j["analysis_errors"]["angle_of_repose"] = aor_error;
   j["plug_open_s"] = nul(st.plug_open_s, st.plug_open_s >= 0);
   j["flow_end_s"] = nul(st.empty_s - st.plug_open_s, st.empty_s >= 0);
   j["sim_time_s"] = t_sim;
@@ -172,14 +177,12 @@ inline nlohmann::json summary_json(const HallCase& c, const Geometry& g, const R
 }
 
 /// Writes summary.json, flow.csv (the flow record with rates between samples) and
-/// final_particles.csv (positions, radii, velocities, ids) into the directory out.
+/// final_particles.csv (positions, radii, velocities, ids) into the directory out, each
+/// atomically (a temporary file renamed into place after checked writes and fsync); a write
+/// error throws granule::Error naming the file.
 inline void write_outputs(const std::string& out, const nlohmann::json& summary,
                           const RunState& st, const granule::ParticleStore& ps) {
-  {
-    std::ofstream f(out + "/summary.json");
-    f << summary.dump(2) << "\n";
-    if (!f) throw granule::Error("cannot write " + out + "/summary.json");
-  }
+  granule::io::write_file_atomically(out + "/summary.json", summary.dump(2) + "\n");
   {
     granule::io::CsvWriter w(out + "/flow.csv",
                              "time_s,mass_out_kg,count_out,mass_rate_kg_s,count_rate_per_s");
@@ -193,6 +196,7 @@ inline void write_outputs(const std::string& out, const nlohmann::json& summary,
       }
       w.row({s.time, s.mass, static_cast<double>(s.count), mr, nr});
     }
+    w.close();
   }
   {
     granule::io::CsvWriter w(out + "/final_particles.csv", "x,y,z,radius,vx,vy,vz,id");
@@ -201,6 +205,7 @@ inline void write_outputs(const std::string& out, const nlohmann::json& summary,
       w.row({xx.x(), xx.y(), xx.z(), ps.radius[i], v.x(), v.y(), v.z(),
              static_cast<double>(ps.id[i])});
     }
+    w.close();
   }
 }
 

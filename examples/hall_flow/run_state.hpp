@@ -7,6 +7,7 @@
 // One function, serialize(), lists every saved field once; it runs with StateWriter to write the
 // user section and with StateReader to read it back, so what is written and what is read are the
 // same fields in the same order.
+#include <cmath>
 #include <concepts>
 #include <cstddef>
 #include <cstdint>
@@ -219,6 +220,61 @@ inline void read_state(std::span<const std::byte> bytes, RunState& s) {
   granule::CheckpointReader r(bytes);
   StateReader in(r);
   in(s);
+}
+
+/// Checks a run state read from a checkpoint against the restored simulation (its step count,
+/// time, and the number of particles the run created): every value one the run could have
+/// produced. Throws granule::CheckpointError naming the first field that is not, so a crafted or
+/// damaged user section (a phase beyond `done`, counters beyond the step count) is refused
+/// instead of running on from an impossible state.
+inline void validate_state(const RunState& s, std::uint64_t steps, double time,
+                           std::uint64_t created) {
+  auto bad = [](const std::string& what) {
+    throw granule::CheckpointError("checkpoint: run state: " + what);
+  };
+  const double t_max = time + 1e-9 * (1.0 + std::abs(time));
+  auto when = [&](const char* name, double v) {  // a time of the run, or -1 (not yet)
+    if (!std::isfinite(v) || v > t_max || (v < 0 && v != -1.0))
+      bad(std::string(name) + " = " + std::to_string(v) + " is not a time of this run");
+  };
+  const auto phase = static_cast<std::underlying_type_t<Phase>>(s.phase);
+  if (phase < static_cast<std::underlying_type_t<Phase>>(Phase::settle) ||
+      phase > static_cast<std::underlying_type_t<Phase>>(Phase::done))
+    bad("phase " + std::to_string(phase) + " is not a phase (settle, discharge, heap, done)");
+  if (!std::isfinite(time) || time < 0) bad("simulated time is not finite");
+  if (s.phase_start_step > steps) bad("phase_start_step is beyond the step count");
+  if (s.plug_open_step > steps) bad("plug_open_step is beyond the step count");
+  when("plug_open_s", s.plug_open_s);
+  when("discharge_end_s", s.discharge_end_s);
+  when("empty_s", s.empty_s);
+  when("end_s", s.end_s);
+  if ((s.phase == Phase::discharge || s.phase == Phase::heap) && s.plug_open_s < 0) bad("the plug is open but plug_open_s is unset");
+  if (s.in_funnel_prev > created) bad("in_funnel_prev exceeds the particles created");
+  if (s.lost != s.lost_list.size()) bad("lost does not match the list of lost particles");
+  if (s.lost > created) bad("more particles lost than created");
+  for (double v : {s.settle_ke_per_particle, s.final_ke_per_particle})
+    if (!std::isfinite(v) || v < 0) bad("a kinetic energy is negative or not finite");
+  if (!(s.solid_fraction >= 0 && s.solid_fraction <= 1)) bad("solid_fraction outside [0, 1]");
+  double prev = -1.0;
+  for (const auto& f : s.flow) {
+    if (!std::isfinite(f.time) || f.time < prev || f.time > t_max)
+      bad("flow record times are not increasing times of this run");
+    if (!std::isfinite(f.mass) || f.mass < 0 || f.count > created)
+      bad("flow record holds an impossible mass or count");
+    prev = f.time;
+  }
+  if (!std::isfinite(s.counter.mass()) || s.counter.mass() < 0 || s.counter.count() > created)
+    bad("counting disc holds an impossible mass or count");
+  if (s.vtk_frames != s.pvd.size()) bad("vtk_frames does not match the snapshot list");
+  if (!std::isfinite(s.next_vtk_s)) bad("next_vtk_s is not finite");
+  for (const auto& e : s.pvd) {
+    bool ok = !e.file.empty() && e.file.size() < 256 && e.file.find("..") == std::string::npos &&
+              e.file.front() != '/' && std::isfinite(e.time);
+    for (char ch : e.file)
+      ok = ok && ((ch >= 'a' && ch <= 'z') || (ch >= 'A' && ch <= 'Z') || (ch >= '0' && ch <= '9') ||
+                  ch == '_' || ch == '.' || ch == '/' || ch == '-');
+    if (!ok) bad("a snapshot entry is not a file of this run's vtk folder");
+  }
 }
 
 }  // namespace hall

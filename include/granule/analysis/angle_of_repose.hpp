@@ -9,14 +9,18 @@
 //   bin where every sector holds particles; per sector a least-squares straight line of
 //   height against bin-centre radius over the bins with centres in [fit_lo, fit_hi] x foot radius;
 //   angle = atan(-slope). min / mean / max over the sectors with a valid fit.
+// A grid of more than ReposeOptions::max_cells cells (a bin far narrower than the heap) is
+// refused with InputError before anything is allocated.
 // Using only the middle of the slope avoids the rounded top and the foot, where the heap is not
 // conical; the sectors show the heap's asymmetry (the paper's "31.2-32.6 deg").
 #include <algorithm>
 #include <cmath>
 #include <granule/analysis/mass_flow.hpp>
+#include <granule/core/error.hpp>
 #include <granule/core/types.hpp>
 #include <limits>
 #include <span>
+#include <string>
 #include <vector>
 
 namespace granule {
@@ -28,6 +32,7 @@ struct ReposeOptions {
   double fit_lo = 0.2;        ///< fit window start, fraction of the foot radius [-]
   double fit_hi = 0.8;        ///< fit window end, fraction of the foot radius [-]
   double max_radius = 0.0;    ///< ignore particles farther from the axis [m] (0: no limit)
+  double max_cells = 1e8;     ///< largest polar grid (sectors x radial bins) it will allocate
 };
 
 struct ReposeResult {
@@ -65,6 +70,14 @@ inline ReposeResult angle_of_repose(std::span<const double> x, std::span<const d
   for (std::size_t i = 0; i < n; ++i)
     rmax = std::max(rmax, std::hypot(x[i] - res.axis_x, y[i] - res.axis_y));
   if (o.max_radius > 0) rmax = std::min(rmax, o.max_radius);
+  // the grid's size in floating point first: a bin far narrower than the heap must be refused,
+  // not overflow the cell count or exhaust memory
+  const double cells = (std::floor(rmax / o.bin) + 1.0) * static_cast<double>(o.sectors);
+  if (!(cells <= o.max_cells) || !(cells <= 2e9))
+    throw InputError("ReposeOptions::bin", std::to_string(o.bin),
+                     "the polar grid would have " + std::to_string(cells) + " cells (" +
+                         std::to_string(o.sectors) + " sectors x heap radius / bin), more than max_cells = " +
+                         std::to_string(o.max_cells));
   const int nbins = static_cast<int>(rmax / o.bin) + 1;
   const int ns = o.sectors;
   constexpr double nan = std::numeric_limits<double>::quiet_NaN();

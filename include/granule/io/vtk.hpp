@@ -7,6 +7,8 @@
 //   SurfaceMesh           triangulated walls (revolved segments, rectangles) -> PolyData .vtp
 //   PvdCollection         a .pvd file listing snapshots with their times (one time series)
 // Binary data go in a raw appended section (header_type UInt64, little endian), ascii optional.
+// Every file is written atomically with checked writes (io/output_file.hpp): a write error throws
+// Error naming the file and leaves the previous file in place.
 #include <bit>
 #include <cmath>
 #include <cstdint>
@@ -14,6 +16,7 @@
 #include <granule/core/error.hpp>
 #include <granule/core/particles.hpp>
 #include <granule/core/types.hpp>
+#include <granule/io/output_file.hpp>
 #include <string>
 #include <utility>
 #include <vector>
@@ -37,56 +40,52 @@ struct VtkArray {
 
 class VtkXmlWriter {
  public:
-  VtkXmlWriter(const std::string& path, VtkEncoding enc) : enc_(enc) {
+  VtkXmlWriter(const std::string& path, VtkEncoding enc) : f_(path), enc_(enc) {
     static_assert(std::endian::native == std::endian::little,
                   "the VTK writer assumes little endian");
-    f_ = std::fopen(path.c_str(), "wb");
-    if (!f_) throw Error("cannot write " + path);
-  }
-  ~VtkXmlWriter() {
-    if (f_) std::fclose(f_);
   }
   VtkXmlWriter(const VtkXmlWriter&) = delete;
   VtkXmlWriter& operator=(const VtkXmlWriter&) = delete;
 
-  void text(const std::string& s) { std::fputs(s.c_str(), f_); }
+  void text(const std::string& s) { f_.write(s); }
   /// Writes the DataArray element (inline for ascii, a reference into the appended block else).
   void array(const VtkArray& a) {
-    std::fprintf(f_, "<DataArray type=\"%s\" Name=\"%s\" NumberOfComponents=\"%d\" ", a.type(),
-                 a.name.c_str(), a.components);
+    f_.printf("<DataArray type=\"%s\" Name=\"%s\" NumberOfComponents=\"%d\" ", a.type(),
+              a.name.c_str(), a.components);
     if (enc_ == VtkEncoding::binary) {
-      std::fprintf(f_, "format=\"appended\" offset=\"%llu\"/>\n",
-                   static_cast<unsigned long long>(offset_));
+      f_.printf("format=\"appended\" offset=\"%llu\"/>\n",
+                static_cast<unsigned long long>(offset_));
       offset_ += 8 + a.bytes();
       pending_.push_back(&a);
       return;
     }
-    std::fputs("format=\"ascii\">\n", f_);
-    for (double v : a.f64) std::fprintf(f_, "%.10g ", v);
-    for (auto v : a.i64) std::fprintf(f_, "%lld ", static_cast<long long>(v));
-    for (auto v : a.u8) std::fprintf(f_, "%u ", static_cast<unsigned>(v));
-    std::fputs("\n</DataArray>\n", f_);
+    f_.write("format=\"ascii\">\n");
+    for (double v : a.f64) f_.printf("%.10g ", v);
+    for (auto v : a.i64) f_.printf("%lld ", static_cast<long long>(v));
+    for (auto v : a.u8) f_.printf("%u ", static_cast<unsigned>(v));
+    f_.write("\n</DataArray>\n");
   }
-  /// Closes the XML (and writes the appended binary block).
+  /// Closes the XML (and writes the appended binary block), then commits the file atomically;
+  /// throws Error naming the file on any write error.
   void finish(const char* dataset) {
-    std::fprintf(f_, "</%s>\n", dataset);
+    f_.printf("</%s>\n", dataset);
     if (enc_ == VtkEncoding::binary) {
-      std::fputs("<AppendedData encoding=\"raw\">\n_", f_);
+      f_.write("<AppendedData encoding=\"raw\">\n_");
       for (const VtkArray* a : pending_) {
         const std::uint64_t nb = a->bytes();
-        std::fwrite(&nb, 8, 1, f_);
-        if (!a->f64.empty()) std::fwrite(a->f64.data(), 8, a->f64.size(), f_);
-        if (!a->i64.empty()) std::fwrite(a->i64.data(), 8, a->i64.size(), f_);
-        if (!a->u8.empty()) std::fwrite(a->u8.data(), 1, a->u8.size(), f_);
+        f_.write(&nb, 8);
+        if (!a->f64.empty()) f_.write(a->f64.data(), 8 * a->f64.size());
+        if (!a->i64.empty()) f_.write(a->i64.data(), 8 * a->i64.size());
+        if (!a->u8.empty()) f_.write(a->u8.data(), a->u8.size());
       }
-      std::fputs("\n</AppendedData>\n", f_);
+      f_.write("\n</AppendedData>\n");
     }
-    std::fputs("</VTKFile>\n", f_);
-    if (std::ferror(f_)) throw Error("write error in a VTK file");
+    f_.write("</VTKFile>\n");
+    f_.commit();
   }
 
  private:
-  std::FILE* f_ = nullptr;
+  OutputFile f_;  // atomic: a file not finished (an exception) is never left in place
   VtkEncoding enc_;
   std::uint64_t offset_ = 0;
   std::vector<const VtkArray*> pending_;
@@ -226,18 +225,17 @@ class PvdCollection {
     entries_.push_back({time, file, part});
     write();
   }
+  /// Writes the collection file atomically; throws Error naming it on any write error.
   void write() const {
-    std::FILE* f = std::fopen(path_.c_str(), "w");
-    if (!f) throw Error("cannot write " + path_);
-    std::fputs(
+    OutputFile f(path_);
+    f.write(
         "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"1.0\" "
-        "byte_order=\"LittleEndian\">\n<Collection>\n",
-        f);
+        "byte_order=\"LittleEndian\">\n<Collection>\n");
     for (const auto& e : entries_)
-      std::fprintf(f, "<DataSet timestep=\"%.9g\" group=\"\" part=\"%d\" file=\"%s\"/>\n", e.time,
-                   e.part, e.file.c_str());
-    std::fputs("</Collection>\n</VTKFile>\n", f);
-    std::fclose(f);
+      f.printf("<DataSet timestep=\"%.9g\" group=\"\" part=\"%d\" file=\"%s\"/>\n", e.time,
+               e.part, e.file.c_str());
+    f.write("</Collection>\n</VTKFile>\n");
+    f.commit();
   }
   std::size_t size() const { return entries_.size(); }
   struct Entry {
