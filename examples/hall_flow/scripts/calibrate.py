@@ -34,7 +34,8 @@ def run_cell(exe, preset, out, mu, mur, sets, fresh=False):
     if fresh and os.path.exists(summ):
         os.remove(summ)
     if not os.path.exists(summ):
-        cmd = [exe, "--preset", preset, "--out", d, "--set", "sliding=%g" % mu, "--set", "rolling=%g" % mur,
+        # a cell is rerun from its start: --force discards a checkpoint an interrupted run left
+        cmd = [exe, "--preset", preset, "--out", d, "--force", "--set", "sliding=%g" % mu, "--set", "rolling=%g" % mur,
                "--set", "progress_every_s=0", "--set", "vtk_every_s=0"]
         for s in sets:
             cmd += ["--set", s]
