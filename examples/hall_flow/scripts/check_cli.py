@@ -43,8 +43,8 @@ cases = [
     (["--case", "/dev/null"], "is empty"),
     (["--case", "/dev/zero"], "larger than the limit"),
     (["--case", empty], "is empty"),
-    (["--set", "cloud_file=" + work], "cloud_file"),
-    (["--set", "cloud_file=/dev/null"], "cloud_file"),
+    (["--set", "cloud_file=" + work], "cloud_file = %s: is a directory" % work),
+    (["--set", "cloud_file=/dev/null"], "cloud_file = /dev/null: is empty"),
     (["--set", "geometry=stl", "--set", "stl_dir=" + stl_empty], "funnel.stl: is empty"),
     # values whose allocations the machine could not make
     (["--set", "aor_bin_d50=1e-7"], "aor_bin_d50"),
@@ -69,8 +69,8 @@ bad += not ok
 TINY = ["--set", "particles=200", "--set", "progress_every_s=0", "--set", "vtk_every_s=0"]
 
 
-def run(args, **kw):
-    return subprocess.run([exe] + args, capture_output=True, text=True, timeout=300, **kw)
+def run(args, timeout=300, **kw):
+    return subprocess.run([exe] + args, capture_output=True, text=True, timeout=timeout, **kw)
 
 
 def check(name, ok, p=None):
@@ -126,6 +126,34 @@ p = run(["--resume", d2])
 check("resume of a corrupted checkpoint fails and leaves particles.pvd and snapshot 0 untouched",
       p.returncode in (1, 2) and open(d2 + "/particles.pvd", "rb").read() == pvd
       and open(d2 + "/vtk/particles_00000.vtu", "rb").read() == vtu0 and pvd.count(b"<DataSet") > 1, p)
+
+# a checkpoint whose run state holds a crafted phase (checksum recomputed) is refused, not run
+# forever: the run state opens the user section, which ends with the run binding
+def fnv1a64(data):
+    h = 14695981039346656037
+    for b in data:
+        h = ((h ^ b) * 1099511628211) & 0xFFFFFFFFFFFFFFFF
+    return h
+
+
+d2c = os.path.join(work, "crafted_phase")
+p = run(["--out", d2c] + TINY + ["--stop-at", "0.002"])
+ck = bytearray(open(d2c + "/checkpoint.bin", "rb").read())
+end = len(ck) - 8  # the user section ends where the checksum begins
+assert ck[end - 8:end] == b"HALLBND1"
+user_start = None
+for length in range(16, end - 8):  # the user section is preceded by its u64 length
+    if int.from_bytes(ck[end - length - 8:end - length], "little") == length:
+        user_start = end - length
+        break
+ck[user_start:user_start + 4] = (7).to_bytes(4, "little")
+ck[end:] = fnv1a64(bytes(ck[:end])).to_bytes(8, "little")
+open(d2c + "/checkpoint.bin", "wb").write(bytes(ck))
+try:
+    p = run(["--resume", d2c], timeout=60)
+    check("checkpoint with a crafted phase is refused", p.returncode == 1 and "phase 7" in p.stderr, p)
+except subprocess.TimeoutExpired:
+    check("checkpoint with a crafted phase is refused (the run did not end)", False)
 
 # a second run on a locked directory stops at once
 d3 = os.path.join(work, "locked")
