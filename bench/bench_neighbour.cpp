@@ -6,7 +6,9 @@
 
 #include <benchmark/benchmark.h>
 
+#include <cmath>
 #include <numeric>
+#include <random>
 #include <string>
 
 using namespace granule;
@@ -57,6 +59,49 @@ BENCHMARK(BM_CellGridBuild)
     ->ArgsProduct({{10000, 50000, 200000}, {0}, {0, 1}})
     ->Args({10000, 1, 0})
     ->Args({10000, 1, 1})
+    ->Unit(benchmark::kMillisecond);
+
+// One large sphere among many small ones: n spheres of radius 0.5 mm on a jittered cubic
+// lattice (spacing 1.1 mm) with one sphere of radius 25 mm (5 cm across) at its centre, the
+// small ones inside it left out; against the same lattice without the large sphere. The
+// default grid switches to size-aware cells (CellGrid::size_aware_above); the forced uniform
+// grid (above = 0) shows the cost without (at 20k only: it grows with N^2).
+static void BM_CellGridOneLarge(benchmark::State& state) {
+  const auto n = static_cast<std::size_t>(state.range(0));
+  const bool large = state.range(1) != 0, uniform = state.range(2) != 0;
+  ParticleStore ps;
+  std::mt19937_64 rng(1);
+  std::uniform_real_distribution<double> jitter(-0.02e-3, 0.02e-3);
+  const auto side = static_cast<std::size_t>(std::ceil(std::cbrt(static_cast<double>(n))));
+  const double a = 1.1e-3, r = 0.5e-3, big = 25e-3;
+  const Vec3 centre = Vec3::Constant(0.5 * a * static_cast<double>(side));
+  if (large) ps.push_back(ParticleId{0}, centre, Vec3::Zero(), Vec3::Zero(), big, 1.0, 0);
+  for (std::size_t q = 0; ps.size() < n && q < side * side * side * 2; ++q) {
+    const std::size_t k = q % (side * side * side);
+    const Vec3 x(a * static_cast<double>(k % side) + jitter(rng), a * static_cast<double>(k / side % side) + jitter(rng),
+                 a * static_cast<double>(k / (side * side)) + jitter(rng));
+    if (large && (x - centre).norm() < big + r) continue;
+    ps.push_back(ParticleId{ps.size()}, x, Vec3::Zero(), Vec3::Zero(), r, 1.0, 0);
+  }
+  CellGrid grid;
+  if (uniform) grid.size_aware_above = 0.0;
+  std::vector<PairIndex> out;
+  for (auto _ : state) {
+    grid.build(ps, 0.05e-3, out);
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(ps.size()));
+  state.counters["pairs"] = static_cast<double>(out.size());
+  state.SetLabel(std::string(large ? "one 5 cm sphere among 1 mm ones" : "1 mm spheres only") +
+                 (grid.last_size_aware() ? ", size-aware cells" : ", uniform cells"));
+}
+// args: N, the large sphere?, uniform cells forced?
+BENCHMARK(BM_CellGridOneLarge)
+    ->Args({100000, 0, 0})
+    ->Args({100000, 1, 0})
+    ->Args({20000, 0, 0})
+    ->Args({20000, 1, 0})
+    ->Args({20000, 1, 1})
     ->Unit(benchmark::kMillisecond);
 
 static void BM_BruteForceBuild(benchmark::State& state) {

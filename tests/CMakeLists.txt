@@ -45,7 +45,7 @@ target_link_libraries(granule_sanitize PRIVATE granule_test_main)
 # ISA-specific paths (AVX-512 narrow phase, gathers, state transposes, transposed accumulation,
 # divider-free roots): these unit files and the whole extension suite (user laws batched).
 set(GRANULE_NATIVE_TESTS test_batched_laws test_checkpoint test_contact_store test_fast_math
-    test_fast_paths test_near_list test_neighbour test_parallel test_reliability)
+    test_fast_paths test_near_list test_neighbour test_parallel)
 set(_native_sources)
 foreach(t ${GRANULE_NATIVE_TESTS})
   list(APPEND _native_sources ${CMAKE_CURRENT_SOURCE_DIR}/unit/${t}.cpp)

@@ -57,6 +57,7 @@ struct HallCase {
   std::int64_t particles = 12000;
   std::int64_t seed = 12345;
   std::string cloud_file;
+  double cloud_overlap_max = 0.01;  ///< refuse a cloud_file overlapping beyond this x the smaller radius
   double fill_bottom_m = 0.0;
   double fill_top_m = 22.4e-3;
   // material and contact model (Hertz + Mindlin + CDT, LIGGGHTS 3.8 formulas)
@@ -161,6 +162,10 @@ inline const std::vector<KeyDef>& keys() {
       {"seed", "-", "random seed of the cloud generation", &H::seed},
       {"cloud_file", "path", "starting particles 'id x y z radius' [m] (empty: generate a cloud)",
        &H::cloud_file},
+      {"cloud_overlap_max", "-",
+       "refuse a cloud_file whose spheres overlap each other or a wall by more than this fraction "
+       "of the smaller radius",
+       &H::cloud_overlap_max},
       {"fill_bottom_m", "m",
        "cloud generation region: lowest centre height above the orifice (before geometry_scale)",
        &H::fill_bottom_m},
@@ -486,6 +491,7 @@ inline std::optional<KeyRange> key_range(std::string_view name) {
       {"aor_bin_d50", {0.05, 100.0}},       {"aor_foot_d50", {0.0, 100.0}},
       {"aor_fit_lo", {0.0, 1.0}},           {"aor_fit_hi", {0.0, 1.0}},
       {"vtk_every_s", {0.0, 1000.0}},       {"progress_every_s", {0.0, 1e6}},
+      {"cloud_overlap_max", {0.0, 1.0}},
   };
   for (const Row& r : rows)
     if (name == r.name) return r.r;

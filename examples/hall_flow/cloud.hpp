@@ -73,10 +73,20 @@ inline std::vector<double> generate_radii(const HallCase& c, std::vector<SizeCla
   return r;
 }
 
-/// Random sequential placement without overlap inside the funnel, largest spheres first. When
-/// the region is full it grows upwards (g.fill_hi, and the cylinder with it); returns the spheres.
-inline std::vector<Sphere> generate_cloud(std::vector<double> radii, Geometry& g,
-                                          std::uint64_t seed) {
+/// The generated cloud's fill region is grown (below) until the spheres take at most this
+/// fraction of its volume. Random sequential addition jams near 38 %; close to it a sphere
+/// takes thousands of attempts, and a region too small for the cloud made the placement grow
+/// with N^2 (20k spheres 5.7 s, 100k 127 s). At 30 % a sphere takes a few.
+inline constexpr double kMaxFillFraction = 0.30;
+
+/// Random sequential placement without overlap inside the funnel, largest spheres first. The
+/// region [fill_lo, fill_hi] grows upwards (g.fill_hi, and the cylinder with it) first until the
+/// spheres fill at most kMaxFillFraction of it, then whenever 3000 attempts in a row fail.
+/// Neighbours are looked up in the 27 cells around the sphere in a hash grid of edge 2 r_max (the
+/// cost of an attempt does not grow with N). `tick(placed)` is called
+/// every 1024 spheres (progress, signals: it may throw to stop). Returns the spheres.
+inline std::vector<Sphere> generate_cloud(std::vector<double> radii, Geometry& g, std::uint64_t seed,
+                                          const std::function<void(std::size_t)>& tick = {}) {
   std::sort(radii.begin(), radii.end(), std::greater<>());
   const double rmax = radii.front();
   const double h = 2 * rmax;
@@ -91,18 +101,33 @@ inline std::vector<Sphere> generate_cloud(std::vector<double> radii, Geometry& g
   out.reserve(radii.size());
   const double gap = 1.001;
   g.fill_hi = std::min(g.fill_hi, g.z_top - rmax);  // the region starts inside the funnel
+  const auto grow = [&] {
+    g.fill_hi += rmax;
+    if (g.fill_hi + rmax > g.z_top) {
+      g.h_cyl = g.fill_hi + 2 * rmax - g.h_cone;
+      const double margin = g.dom_zmax - g.z_top;
+      g.z_top = g.h_cone + g.h_cyl;
+      g.dom_zmax = g.z_top + margin;
+    }
+  };
+  // the region's volume available to sphere centres of the mean radius (200 slices)
+  double volume = 0.0, rsum = 0.0;
+  for (double r : radii) volume += 4.0 / 3.0 * granule::pi * r * r * r, rsum += r;
+  const double rmean = rsum / static_cast<double>(radii.size());
+  const auto region = [&] {
+    const double zlo = std::max(g.fill_lo, 0.0), dz = (g.fill_hi - zlo) / 200.0;
+    double v = 0.0;
+    for (int k = 0; k < 200; ++k) {
+      const double rho = std::max(0.0, g.inner_radius(zlo + (k + 0.5) * dz, rmean));
+      v += granule::pi * rho * rho * dz;
+    }
+    return v;
+  };
+  for (int k = 0; k < 1000000 && volume > kMaxFillFraction * region(); ++k) grow();
   for (double r : radii) {
     bool placed = false;
     for (int attempt = 0; !placed; ++attempt) {
-      if (attempt > 0 && attempt % 3000 == 0) {  // full: grow the region upwards
-        g.fill_hi += rmax;
-        if (g.fill_hi + rmax > g.z_top) {
-          g.h_cyl = g.fill_hi + 2 * rmax - g.h_cone;
-          const double margin = g.dom_zmax - g.z_top;
-          g.z_top = g.h_cone + g.h_cyl;
-          g.dom_zmax = g.z_top + margin;
-        }
-      }
+      if (attempt > 0 && attempt % 3000 == 0) grow();  // full: grow the region upwards
       const double zlo = std::max(g.fill_lo + r, r * 1.01);
       const double z = zlo + u(rng) * std::max(0.0, g.fill_hi - zlo);
       const double rho_max = g.inner_radius(z, r) / gap;
@@ -130,6 +155,7 @@ inline std::vector<Sphere> generate_cloud(std::vector<double> radii, Geometry& g
       out.push_back({x, y, z, r});
       placed = true;
     }
+    if (tick && out.size() % 1024 == 0) tick(out.size());
   }
   return out;
 }

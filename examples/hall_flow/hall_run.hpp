@@ -16,6 +16,7 @@
 // VTK, progress lines).
 #include <algorithm>
 #include <chrono>
+#include <functional>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -60,6 +61,12 @@ int set_threads_if_supported(S& sim, int n) {
   }
 }
 
+/// Thrown by a set-up that a signal asked to stop (HallRunT::set_stop_check): nothing written.
+class Interrupted : public std::runtime_error {
+ public:
+  explicit Interrupted(const std::string& when) : std::runtime_error("interrupted " + when) {}
+};
+
 /// One Hall-meter run with Hertz + Mindlin + the rolling law `Rolling` (granule::Cdt or
 /// granule::Epsd; key rolling_model).
 template <class Rolling>
@@ -73,13 +80,23 @@ class HallRunT {
       : case_(c),
         out_(std::move(out_dir)),
         g_(Geometry::from(c)),
-        sim_(granule::Config{.dt = c.dt_s > 0 ? c.dt_s : 1.0,
-                             .gravity = {0, 0, -c.gravity_m_s2},
-                             .rayleigh_fraction = c.dt_warn_fraction,
-                             .strict_timestep = false,
-                             .timestep_warning = false},
+        sim_(config(c),
              make_model(c), granule::VelocityVerlet{},
              granule::VerletList<granule::CellGrid>(c.skin_m, cells(c))) {}
+
+  /// The core's settings: the time step is set in setup(); a cloud file overlapping beyond
+  /// cloud_overlap_max is refused at the first step (the generated cloud never overlaps); the
+  /// speed bound of the divergence guards is derived from the case (Config::max_speed = 0).
+  static granule::Config config(const HallCase& c) {
+    granule::Config cfg{.dt = c.dt_s > 0 ? c.dt_s : 1.0,
+                        .gravity = {0, 0, -c.gravity_m_s2},
+                        .rayleigh_fraction = c.dt_warn_fraction,
+                        .strict_timestep = false,
+                        .timestep_warning = false};
+    cfg.initial_overlap = granule::OverlapCheck::error;
+    cfg.initial_overlap_fraction = c.cloud_file.empty() ? 0.05 : c.cloud_overlap_max;
+    return cfg;
+  }
 
   /// The neighbour search's cells: uniform (the default) or size-aware (case key size_aware_cells).
   static granule::CellGrid cells(const HallCase& c) {
@@ -105,7 +122,17 @@ class HallRunT {
       const auto radii = generate_radii(c, facts_.classes);
       const double fill0 =
           std::min(g_.fill_hi, g_.z_top - *std::max_element(radii.begin(), radii.end()));
-      cloud = generate_cloud(radii, g_, static_cast<std::uint64_t>(c.seed));
+      const auto t0 = std::chrono::steady_clock::now();
+      auto last = t0;
+      cloud = generate_cloud(radii, g_, static_cast<std::uint64_t>(c.seed), [&](std::size_t placed) {
+        if (stop_requested_ && stop_requested_()) throw Interrupted("during the cloud generation");
+        const auto now = std::chrono::steady_clock::now();
+        if (c.progress_every_s > 0 && now - last > std::chrono::seconds(1)) {
+          std::fprintf(stderr, "hall_flow: placing particles: %zu of %zu (%.0f s)\n", placed, radii.size(),
+                       std::chrono::duration<double>(now - t0).count());
+          last = now;
+        }
+      });
       facts_.fill_grown = g_.fill_hi - fill0;
     }
     double rmin = 1e300, rmax = 0;
@@ -192,6 +219,13 @@ class HallRunT {
     facts_.realised = volume_quantiles(d, q);
     st_.counter = MassFlowCounter(g_.z_count, 0.0, 0.0, g_.r_count);
     st_.in_funnel_prev = count_in_funnel(sim_.particles(), g_);
+    try {
+      sim_.prepare();  // the core's checks of the initial state (overlaps) before any output
+    } catch (const granule::InputError& e) {
+      if (c.cloud_file.empty() || e.field() != "initial overlap") throw;
+      throw CaseError("cloud_file", c.cloud_file,
+                      std::string(e.what()) + "; the tolerance is cloud_overlap_max = " + std::to_string(c.cloud_overlap_max));
+    }
     std::filesystem::create_directories(out_);
     if (c.vtk_every_s > 0) std::filesystem::create_directories(out_ + "/vtk");
     wall0_ = std::chrono::steady_clock::now();
@@ -307,6 +341,9 @@ class HallRunT {
   void write_outputs(const nlohmann::json& summary) const {
     hall::write_outputs(out_, summary, st_, sim_.particles());
   }
+  /// A check the long parts of the set-up (the cloud generation) poll: true stops them with
+  /// Interrupted (a signal's flag).
+  void set_stop_check(std::function<bool()> f) { stop_requested_ = std::move(f); }
 
  private:
   static Model make_model(const HallCase& c) {
@@ -427,6 +464,7 @@ class HallRunT {
   SetupFacts facts_;
   std::chrono::steady_clock::time_point wall0_;
   ProgressReport progress_;
+  std::function<bool()> stop_requested_;
 };
 
 using HallRun = HallRunT<granule::Cdt>;

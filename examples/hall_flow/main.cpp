@@ -284,7 +284,13 @@ int main(int argc, char** argv) {
   try {
     // the rolling law is a type: one instantiation per choice
     auto execute = [&](auto& run) -> int {
-      run.setup();  // writes nothing
+      run.set_stop_check([] { return g_signal != 0; });
+      try {
+        run.setup();  // writes nothing
+      } catch (const hall::Interrupted& e) {
+        std::fprintf(stderr, "hall_flow: %s by signal %d (nothing written)\n", e.what(), static_cast<int>(g_signal));
+        return 128 + static_cast<int>(g_signal);
+      }
       if (!resume_dir.empty()) {
         run.load_checkpoint(ckpt);  // validated; only then are outputs touched
         std::fprintf(stderr, "hall_flow: resumed %s at t = %.6g s (step %llu)\n", out_dir.c_str(),

@@ -138,6 +138,33 @@ TEST_CASE("CellGrid stays exact when one particle is far away (coarsened grid)")
   CHECK(ok);
 }
 
+TEST_CASE("CellGrid: one large sphere among many small ones switches to size-aware cells, same pairs") {
+  // Uniform cells of edge 2 r_max + skin would put every small particle near the large one into
+  // one of a handful of cells (a search quadratic in N); above size_aware_above (8x the
+  // size-aware edge) the build is size-aware. The 1:6 packings above stay uniform (2 r_max /
+  // 2 r_mean ~ 3.3), and either way the pairs are BruteForce's (exact set equality).
+  ParticleStore ps = random_packing(1500, 1e-5, 0.4, 11);
+  ps.radius[0] = 100 * 1e-5;  // a sphere 100x the smallest, overlapping many small ones
+  const std::set<IdPair> truth = brute_touching(ps);
+  REQUIRE(truth.size() > 100);
+  for (double above : {8.0, 0.0}) {
+    CAPTURE(above);
+    CellGrid grid;
+    grid.size_aware_above = above;
+    std::vector<PairIndex> b;
+    grid.build(ps, 2e-6, b);
+    CHECK(grid.last_size_aware() == (above > 0.0));
+    bool ok = true;
+    CHECK(touching_from(ps, b, ok) == truth);
+    CHECK(ok);
+  }
+  ParticleStore narrow = random_packing(1500, 1e-5, 0.4, 12);
+  CellGrid grid;
+  std::vector<PairIndex> b;
+  grid.build(narrow, 2e-6, b);
+  CHECK_FALSE(grid.last_size_aware());
+}
+
 TEST_CASE_TEMPLATE("VerletList finds BruteForce's contacts, before and after moves and rebuilds",
                    Inner, CellGrid, BruteForce) {
   for (double scale : {4e-6, 0.1}) {

@@ -195,3 +195,105 @@ TEST_CASE("a particle flung absurdly far does not break the cell grid (fuzzer re
   CHECK_NOTHROW(sim.step());
   CHECK(sim.pair_contact_count() == 1);
 }
+
+TEST_CASE("a time step 30x the Rayleigh time is stopped by the derived speed bound within the first steps") {
+  // A 1 mm sphere falls onto a floor at 1 m/s with dt = 30 t_R (the time-step warning off, as a
+  // careless user would): the first contact step overlaps it deeply and it leaves at about
+  // 1100 m/s (at 10 t_R about 5 m/s, at 100 t_R 34 km/s). With the default Config (guard_every
+  // 100, max_speed 0: derived) the guards run at steps 1, 2, 4, 8, ... after the set-up and the
+  // bound is 10 (v0 + v_el + sqrt(2 g L)) + 1 m/s with v_el = 0 (no contact at the set-up): about
+  // 13.6 m/s here. The run stops within a few steps of the blow-up instead of finishing with
+  // nonsense; with an explicit infinite max_speed it runs on (no bound asked).
+  for (const bool bounded : {true, false}) {
+    CAPTURE(bounded);
+    Config cfg{.dt = 1e-6, .gravity = {0, 0, -9.81}};  // (set below from the Rayleigh time)
+    cfg.timestep_warning = false;
+    if (!bounded) cfg.max_speed = std::numeric_limits<double>::infinity();
+    Sim sim(cfg);
+    const MaterialId m = sim.add_material({.young = 1e9, .poisson = 0.3, .density = 1000});
+    sim.set_pair(m, m, {.restitution = 0.5});
+    sim.add_wall(Plane{{0, 0, 0}, {0, 0, 1}}, m);
+    const ParticleId p = sim.add_particle({.position = {0, 0, 1.05e-3}, .velocity = {0, 0, -1.0}, .radius = 1e-3,
+                                           .material = m});
+    sim.set_dt(30.0 * sim.rayleigh_time());
+    std::uint64_t stopped = 0;
+    std::string msg;
+    try {
+      for (int k = 0; k < 60; ++k) sim.step();
+    } catch (const DivergenceError& e) {
+      stopped = sim.steps();
+      msg = e.what();
+    }
+    if (bounded) {
+      REQUIRE(stopped > 0);
+      CHECK(stopped <= 8);  // the blow-up happens at the first contact step
+      CHECK(msg.find("speed bound") != std::string::npos);
+      CHECK(sim.speed_bound() == doctest::Approx(10.0 * (1.0 + std::sqrt(2 * 9.81 * std::sqrt(3.0) * 2e-3)) + 1.0)
+                                     .epsilon(1e-9));
+    } else {
+      CHECK(stopped == 0);
+      CHECK(sim.velocity(p).norm() > 100.0);  // what the bound is there to catch
+    }
+  }
+}
+
+TEST_CASE("guards run at the 1st, 2nd, 4th, 8th ... step after a set-up, then every guard_every") {
+  // A speed above max_speed set between steps 4 and 5 is found at step 8 (the next of 1, 2, 4,
+  // 8, 16, ...), not at 100; after step 100 the guards are back to every 100 steps, and adding a
+  // particle (a new set-up) restarts the early checks.
+  Sim sim({.dt = 1e-7, .max_speed = 50.0});
+  const MaterialId m = sim.add_material({.young = 1e9, .poisson = 0.3, .density = 1000});
+  sim.set_pair(m, m, {.restitution = 0.5});
+  const ParticleId p = sim.add_particle({.radius = 1e-3, .material = m});
+  sim.run(4);
+  sim.set_velocity(p, {0, 0, 60.0});
+  const auto stop_step = [&] {
+    try {
+      for (int k = 0; k < 200; ++k) sim.step();
+    } catch (const DivergenceError& e) {
+      CHECK(std::string(e.what()).find("step " + std::to_string(sim.steps())) != std::string::npos);
+      return sim.steps();
+    }
+    return std::uint64_t{0};
+  };
+  CHECK(stop_step() == 8);
+  sim.set_velocity(p, {0, 0, 0});
+  sim.run(100 - sim.steps() + 3);  // to step 103
+  sim.set_velocity(p, {0, 0, 60.0});
+  CHECK(stop_step() == 200);  // 103 + 64 would be an early check: none after the first 100
+  sim.set_velocity(p, {0, 0, 0});
+  sim.add_particle({.position = {0, 0, 0.01}, .radius = 1e-3, .material = m});
+  sim.step();  // the set-up at step 200, then step 201
+  sim.set_velocity(p, {0, 0, 60.0});
+  CHECK(stop_step() == 202);
+}
+
+TEST_CASE("overlapping spheres at a set-up: counted, warned, or refused by Config::initial_overlap") {
+  // Two spheres placed 90 % into each other and one 20 % into the floor: a placement error that
+  // would explode on the first step. Above initial_overlap_fraction (5 %) both count; `error`
+  // refuses the first step with an InputError naming the worst, `ignore` only counts. A touching
+  // pair at 1 % overlap (a settled bed) counts as nothing.
+  for (const OverlapCheck mode : {OverlapCheck::ignore, OverlapCheck::warn, OverlapCheck::error}) {
+    CAPTURE(static_cast<int>(mode));
+    Config cfg{.dt = 1e-8};
+    cfg.initial_overlap = mode;
+    cfg.guard_every = 0;  // (else the 90 % overlap stops step 1: above max_overlap_fraction)
+    Sim sim(cfg);
+    const MaterialId m = sim.add_material({.young = 1e9, .poisson = 0.3, .density = 1000});
+    sim.set_pair(m, m, {.restitution = 0.5});
+    sim.add_wall(Plane{{0, 0, 0}, {0, 0, 1}}, m);
+    sim.add_particle({.position = {0, 0, 5e-3}, .radius = 1e-3, .material = m});
+    sim.add_particle({.position = {0, 0, 6.1e-3}, .radius = 1e-3, .material = m});     // 90 %
+    sim.add_particle({.position = {0.01, 0, 0.8e-3}, .radius = 1e-3, .material = m});  // 20 % into the floor
+    sim.add_particle({.position = {0.02, 0, 5e-3}, .radius = 1e-3, .material = m});
+    sim.add_particle({.position = {0.02, 0, 6.99e-3}, .radius = 1e-3, .material = m});  // 1 %: fine
+    if (mode == OverlapCheck::error) {
+      const std::string msg = input_error([&] { sim.step(); }, "initial overlap");
+      CHECK(msg.find("2 overlap(s)") != std::string::npos);
+      CHECK(msg.find("particles 0 and 1") != std::string::npos);
+    } else {
+      sim.step();
+      CHECK(sim.initial_overlaps() == 2);
+    }
+  }
+}

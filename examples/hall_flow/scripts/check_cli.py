@@ -205,4 +205,37 @@ for sig in (signal.SIGHUP, signal.SIGPIPE):
     print(("ok  " if ok else "BAD ") + "signal %d -> status %d, summary status %r: %s" % (
         sig, proc.returncode, status, err.strip()[:300]))
     bad += not ok
+# a cloud file of overlapping spheres is refused before the run (it would explode on the first
+# step and lose every sphere); nothing is written
+cloud = os.path.join(work, "overlapping_cloud.txt")
+with open(cloud, "w") as f:
+    for k in range(200):
+        # radius 0.2 mm, 0.3 mm apart: a third of a radius into each neighbour
+        f.write("%d %.9g %.9g %.9g 2e-4\n" % (k + 1, 3e-4 * (k % 5 - 2), 3e-4 * (k // 5 % 5 - 2), 0.01 + 3e-4 * (k // 25)))
+d5 = os.path.join(work, "overlap")
+p = run(["--out", d5, "--set", "cloud_file=" + cloud, "--set", "progress_every_s=0", "--set", "vtk_every_s=0"])
+check("a cloud file of overlapping spheres is refused with status 2 before any output",
+      one_line_error(p, "cloud_file = " + cloud) and "cloud_overlap_max" in p.stderr
+      and "495 overlap(s)" in p.stderr and not os.path.exists(d5 + "/case.json"), p)
+
+# a run that blows up (10x the Rayleigh time) is stopped by the core's derived speed bound
+p = run(["--out", os.path.join(work, "blowup")] + TINY + ["--set", "particles=1000", "--set", "dt_error_fraction=10",
+        "--set", "dt_warn_fraction=10", "--set", "dt_s=5e-5", "--set", "stop_at_s=0.05"])
+check("a run 10x above the Rayleigh time stops with status 1 at the speed bound",
+      p.returncode == 1 and "above the speed bound" in p.stderr, p)
+
+# a signal during the cloud generation of a large case ends it at once (status 128 + signal,
+# nothing written), with progress lines from the first second
+d6 = os.path.join(work, "signal_generation")
+proc = subprocess.Popen([exe, "--out", d6, "--set", "particles=1000000", "--set", "vtk_every_s=0"],
+                        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+time.sleep(2.5)
+t0 = time.time()
+proc.send_signal(signal.SIGTERM)
+_, err = proc.communicate(timeout=60)
+ok = (proc.returncode == 128 + signal.SIGTERM and time.time() - t0 < 10 and "placing particles" in err
+      and "interrupted during the cloud generation" in err and not os.path.exists(d6 + "/case.json"))
+print(("ok  " if ok else "BAD ") + "SIGTERM during the cloud generation -> status %d in %.1f s: %s" % (
+    proc.returncode, time.time() - t0, err.strip()[-300:]))
+bad += not ok
 sys.exit(1 if bad else 0)

@@ -36,6 +36,14 @@ class CellGrid {
   /// Size-aware cells (edge 2 r_mean + skin, reach per particle) instead of uniform cells of
   /// edge 2 r_max + skin. Same pairs; a different order (so round-off-different runs).
   bool size_aware = false;
+  /// Uniform cells are taken only while their edge 2 r_max + skin is at most this multiple of
+  /// the size-aware edge 2 r_mean + skin; beyond, the build is size-aware (a few large spheres
+  /// among many small ones would otherwise put thousands of particles into each searched cell,
+  /// and the search would grow with N^2). 0: never switch. At 8 the uniform cells hold up to
+  /// 512x as many particles as size-aware ones; powders up to a 1:10 radius ratio stay below it.
+  double size_aware_above = 8.0;
+  /// Whether the last build was size-aware (size_aware, or switched by size_aware_above).
+  bool last_size_aware() const { return last_size_aware_; }
   /// Threads for the search (VerletList passes on its own); the list does not depend on it.
   int threads = 1;
   /// Pairs up to this gap beyond touch [m] when used alone (update()): a Simulation sets it to
@@ -59,7 +67,10 @@ class CellGrid {
     // size-aware cells: edge 2 r_mean + skin (not 2 r_max + skin), each particle searching as
     // many cells as its own reach needs (below)
     double h = 2.0 * rmax + skin;
-    if (size_aware) h = std::min(h, 2.0 * rsum / static_cast<double>(n) + skin);
+    const double h_aware = 2.0 * rsum / static_cast<double>(n) + skin;
+    const bool aware = size_aware || (size_aware_above > 0.0 && h > size_aware_above * h_aware);
+    last_size_aware_ = aware;
+    if (aware) h = std::min(h, h_aware);
     if (!(h > 0.0)) h = 2.0 * rmax + skin;
     const double max_cells =
         std::clamp(max_cells_per_particle * static_cast<double>(n), 64.0, 1e12);  // NaN-safe below
@@ -117,7 +128,7 @@ class CellGrid {
     // threads > 1 each thread takes a contiguous part of the particles and the parts are joined
     // in order (the same list as one thread's).
     const auto search = [&](std::size_t b, std::size_t e, std::vector<PairIndex>& o) {
-      if (size_aware)
+      if (aware)
         size_aware_pairs(ps, skin, inv_h, dims, b, e, o);
       else
         uniform_pairs(ps, skin, dims, b, e, o);
@@ -256,6 +267,7 @@ class CellGrid {
   }
 
  private:
+  bool last_size_aware_ = false;
   /// Geometric growth (assign() would reallocate to the exact size each time the grid grows).
   template <class V>
   static void grow(V& v, std::size_t n) {

@@ -25,6 +25,9 @@ inline double lap(double& phase, double t0) {
 }
 }  // namespace detail
 
+/// What a set-up does about overlapping particles (Config::initial_overlap).
+enum class OverlapCheck { ignore, warn, error };
+
 /// Run-wide settings.
 struct Config {
   double dt = 0.0;                     ///< time step [s]
@@ -32,13 +35,29 @@ struct Config {
   double rayleigh_fraction = 0.2;      ///< dt above this fraction of t_R warns (LIGGGHTS: 0.2)
   bool strict_timestep = false;        ///< make that warning an error
   bool timestep_warning = true;        ///< print the warning (stderr, once)
-  /// Divergence guards, run every `guard_every` steps (0 = never): non-finite positions,
-  /// velocities or angular velocities, a speed above `max_speed`, an overlap above
-  /// `max_overlap_fraction` of the smaller radius. A failure throws DivergenceError naming the
-  /// step, time, particle id and values.
+  /// Divergence guards, run every `guard_every` steps (0 = never) and, after every set-up
+  /// (the first step, and each after particles were added), at its 1st, 2nd, 4th, 8th, ...
+  /// step until the regular ones take over, so a blow-up is caught when it starts: non-finite
+  /// positions, velocities or angular velocities, a speed above the speed bound, an overlap
+  /// above `max_overlap_fraction` of the smaller radius. A failure throws DivergenceError
+  /// naming the step, time, particle id and values.
   std::uint32_t guard_every = 100;
   double max_overlap_fraction = 0.5;   ///< [-]
-  double max_speed = std::numeric_limits<double>::infinity();  ///< [m/s]
+  /// The speed bound [m/s]. 0 (the default): derived at each set-up (Simulation::speed_bound),
+  /// 10 x (v0 + v_el + sqrt(2 a L)) + 1 m/s with v0 the largest particle speed (translation
+  /// plus spin times radius), v_el the largest sqrt(2 r |F_contact| / m) of the set-up forces
+  /// (what initial overlaps can release), a = |g| + the largest |F_ext| / m, L the diagonal of
+  /// the box holding the particles and the domain (where finite): ten times the fastest speed
+  /// the initial state and a fall through the whole system can give. With walls that move, or
+  /// forces applied later, set it (infinity: no bound).
+  double max_speed = 0.0;
+  /// Initial overlaps: at each set-up, the candidate pairs and the enabled walls are checked
+  /// for overlaps above `initial_overlap_fraction` of the smaller radius (a placement error: a
+  /// cloud of overlapping spheres explodes on the first step). warn: one line on stderr per
+  /// set-up that finds any (count and the worst); error: an InputError naming the worst;
+  /// ignore: counted only (Simulation::initial_overlaps).
+  OverlapCheck initial_overlap = OverlapCheck::warn;
+  double initial_overlap_fraction = 0.05;  ///< [-]
   /// Performance settings (the physics does not depend on them beyond round-off):
   /// OpenMP threads of the force and integration loops (0 = all available; 1 without OpenMP).
   /// For a given count, runs are deterministic (byte-identical run to run).

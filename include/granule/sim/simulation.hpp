@@ -163,10 +163,20 @@ class Simulation {
   /// Every particle removed for leaving the domain, in order.
   const std::vector<LostParticle>& lost_particles() const { return st_.lost; }
 
-  /// Runs the divergence guards now (also run every Config::guard_every steps).
+  /// Runs the divergence guards now (also run every Config::guard_every steps, and at the
+  /// 1st, 2nd, 4th, ... step after each set-up).
   void check_divergence() const {
-    guards::check_divergence(st_.particles, search_.pairs(), walls_, cfg_, st_.steps, st_.time);
+    guards::check_divergence(st_.particles, search_.pairs(), walls_, cfg_, speed_bound(), st_.steps, st_.time);
   }
+  /// The speed bound the guards apply [m/s]: Config::max_speed, or with max_speed = 0 the bound
+  /// derived at the last set-up (guards::derived_speed_bound; before the first, from now).
+  double speed_bound() const {
+    if (cfg_.max_speed > 0.0) return cfg_.max_speed;
+    if (derived_speed_ > 0.0) return derived_speed_;
+    return guards::derived_speed_bound(st_.particles, cfg_.gravity, st_.has_domain ? &st_.domain : nullptr);
+  }
+  /// Overlaps above Config::initial_overlap_fraction found by the last set-up (pairs and walls).
+  std::size_t initial_overlaps() const { return initial_overlaps_; }
 
   // ---- running ------------------------------------------------------------------------------
   void step() { advance(false); }
@@ -314,17 +324,25 @@ class Simulation {
     search_.invalidate();
   }
 
- private:
-  friend struct detail::SimulationAccess;
-
-  /// One step; may_defer: the second half kick may be left to the next step's fused pass.
-  void advance(bool may_defer) {
+  /// Runs what the next step starts with when it is due: after particles were added the
+  /// set-up (pair and time-step checks, the initial-overlap check, the set-up force pass), after
+  /// a wall or material pair was added the pair table. Calling it early only moves that work:
+  /// an initial state's errors then show before anything else is done.
+  void prepare() {
     if (st_.needs_setup) {
       finish_deferred();  // (a set-up pass recomputes the forces the deferred kick needs)
       setup();
     } else if (st_.params_dirty) {
       prepare_params();  // a wall or material pair added mid-run
     }
+  }
+
+ private:
+  friend struct detail::SimulationAccess;
+
+  /// One step; may_defer: the second half kick may be left to the next step's fused pass.
+  void advance(bool may_defer) {
+    prepare();
     const double dt = cfg_.dt;
     const bool timing = cfg_.phase_timing;
     double clk = timing ? detail::phase_clock() : 0.0;
@@ -367,7 +385,7 @@ class Simulation {
     ++st_.steps;
     st_.time = static_cast<double>(st_.steps) * dt + st_.time_offset;
     // the end of this step is observed by after_step when a domain is set or a guard is due
-    const bool observed = st_.has_domain || (cfg_.guard_every != 0 && st_.steps % cfg_.guard_every == 0);
+    const bool observed = st_.has_domain || guard_due();
     if (has_fused_drift && may_defer && !observed) {
       kick_deferred_ = true;
     } else {
@@ -401,10 +419,18 @@ class Simulation {
         remove_particle(st_.particles.id_at(i));
       }
     }
-    if (cfg_.guard_every != 0 && st_.steps % cfg_.guard_every == 0) {
+    if (guard_due()) {
       guards::check_motion_bound(search_, st_.particles, moved_, st_.steps);
       check_divergence();
     }
+  }
+  /// The guards run at this step: every guard_every steps, and at the 1st, 2nd, 4th, ... step
+  /// after the last set-up while that is sooner.
+  bool guard_due() const {
+    if (cfg_.guard_every == 0) return false;
+    if (st_.steps % cfg_.guard_every == 0) return true;
+    const std::uint64_t k = st_.steps - guard_origin_;
+    return k > 0 && k < cfg_.guard_every && (k & (k - 1)) == 0;
   }
 
   void prepare_params() {
@@ -422,10 +448,19 @@ class Simulation {
     if (cfg_.reorder_interval != 0 && st_.particles.size() >= cfg_.reorder_min_particles) reorder();
     search_.invalidate();
     search_.update(st_.particles);
+    check_initial_overlaps();
     st_.pair_histories.remap(search_.pairs(), st_.particles);
     pair_engine_.list_changed();
     compute_forces<false>();
     st_.needs_setup = false;
+    derived_speed_ = guards::derived_speed_bound(st_.particles, cfg_.gravity, st_.has_domain ? &st_.domain : nullptr);
+    guard_origin_ = st_.steps;
+  }
+
+  /// Config::initial_overlap at a set-up (guards::check_initial_overlaps; the search's
+  /// candidates hold every touching pair).
+  void check_initial_overlaps() {
+    initial_overlaps_ = guards::check_initial_overlaps(st_.particles, search_.pairs(), walls_, cfg_);
   }
 
   /// Runs an integrator phase: inside one parallel region when the integrator's loops are
@@ -519,6 +554,10 @@ class Simulation {
     st_.params_dirty = true;
     pair_engine_.invalidate();
     moved_ = unbounded;
+    // (the guards' derived speed bound is not part of a checkpoint: derived again from the
+    // restored state, and the first steps after the restore are guarded as after a set-up)
+    derived_speed_ = guards::derived_speed_bound(st_.particles, cfg_.gravity, st_.has_domain ? &st_.domain : nullptr);
+    guard_origin_ = st_.steps;
     if (!st_.needs_setup) {
       build_params();
       st_.params_dirty = false;
@@ -572,6 +611,9 @@ class Simulation {
   bool kick_deferred_ = false;     // the last step's after_force is left to the next fused pass
   double reach_ = 0.0;             // the model's range over the pair table [m] (build_params)
   double moved_ = unbounded;       // bound of any particle's displacement since the last list build [m]
+  double derived_speed_ = 0.0;     // the guards' speed bound derived at the last set-up [m/s] (0: none yet)
+  std::uint64_t guard_origin_ = 0;  // the step of the last set-up (the guards' first steps count from it)
+  std::size_t initial_overlaps_ = 0;  // overlaps the last set-up found
   std::vector<DriftExtent> extent_;  // the fused drift's extent, per thread
   SpatialOrder order_;
 };
