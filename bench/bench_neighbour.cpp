@@ -62,22 +62,23 @@ BENCHMARK(BM_CellGridBuild)
     ->Unit(benchmark::kMillisecond);
 
 // One large sphere among many small ones: n spheres of radius 0.5 mm on a jittered cubic
-// lattice (spacing 1.1 mm) with one sphere of radius 25 mm (5 cm across) at its centre, the
-// small ones inside it left out; against the same lattice without the large sphere. The
-// default grid switches to size-aware cells (CellGrid::size_aware_above); the forced uniform
-// grid (above = 0) shows the cost without (at 20k only: it grows with N^2).
+// lattice (spacing 1.02 mm: each touches its six neighbours within the skin) with one sphere of
+// radius 25 mm (5 cm across) at its centre, the small ones inside it left out (the lattice is
+// widened so that n remain); against the same n spheres without the large one. The default grid
+// switches to size-aware cells (CellGrid::size_aware_above); the forced uniform grid (above = 0)
+// shows the cost without (at 20k only: it grows with N^2).
 static void BM_CellGridOneLarge(benchmark::State& state) {
   const auto n = static_cast<std::size_t>(state.range(0));
   const bool large = state.range(1) != 0, uniform = state.range(2) != 0;
+  const double a = 1.02e-3, r = 0.5e-3, big = 25e-3;
+  const double hole = large ? 4.0 / 3.0 * pi * (big + r) * (big + r) * (big + r) / (a * a * a) : 0.0;
+  const auto side = static_cast<std::size_t>(std::ceil(std::cbrt(static_cast<double>(n) + hole))) + 1;
+  const Vec3 centre = Vec3::Constant(0.5 * a * static_cast<double>(side));
   ParticleStore ps;
   std::mt19937_64 rng(1);
-  std::uniform_real_distribution<double> jitter(-0.02e-3, 0.02e-3);
-  const auto side = static_cast<std::size_t>(std::ceil(std::cbrt(static_cast<double>(n))));
-  const double a = 1.1e-3, r = 0.5e-3, big = 25e-3;
-  const Vec3 centre = Vec3::Constant(0.5 * a * static_cast<double>(side));
+  std::uniform_real_distribution<double> jitter(-0.01e-3, 0.01e-3);
   if (large) ps.push_back(ParticleId{0}, centre, Vec3::Zero(), Vec3::Zero(), big, 1.0, 0);
-  for (std::size_t q = 0; ps.size() < n && q < side * side * side * 2; ++q) {
-    const std::size_t k = q % (side * side * side);
+  for (std::size_t k = 0; ps.size() < n + (large ? 1 : 0) && k < side * side * side; ++k) {
     const Vec3 x(a * static_cast<double>(k % side) + jitter(rng), a * static_cast<double>(k / side % side) + jitter(rng),
                  a * static_cast<double>(k / (side * side)) + jitter(rng));
     if (large && (x - centre).norm() < big + r) continue;

@@ -31,6 +31,7 @@ struct CloudOptions {
 inline Config fast_config(int threads, KernelPolicy kernel, std::uint32_t reorder) {
   Config c{.dt = 5e-6, .gravity = {0, 0, -9.81}};
   c.guard_every = 0;  // overlapping start: the divergence guard is not what is tested here
+  c.initial_overlap = OverlapCheck::ignore;  // (nor the overlap warning: counted only)
   c.timestep_warning = false;
   c.threads = threads;
   c.kernel = kernel;
