@@ -17,6 +17,8 @@ option(GRANULE_BUILD_BENCH "Build the benchmarks" ${PROJECT_IS_TOP_LEVEL})
 option(GRANULE_INSTALL "Generate the install target" ${PROJECT_IS_TOP_LEVEL})
 option(GRANULE_NATIVE "Compile tests, examples and benchmarks with -march=native" OFF)
 option(GRANULE_WERROR "Treat warnings as errors in the project's own targets" OFF)
+option(GRANULE_UNITY_TESTS "Compile the test suites' files in batches of four (CMake unity build): a
+  full build of the tests in about 0.6x the time, each test file no longer compiled alone" OFF)
 option(GRANULE_OPENMP "Link OpenMP (threads in the force and integration loops) when available" ON)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)

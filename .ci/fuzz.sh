@@ -2,11 +2,11 @@
 # Builds the libFuzzer targets in tests/fuzz with clang (ASan + UBSan), replays the committed
 # corpus (every crash once found is kept there as a regression input), then fuzzes each target
 # for FUZZ_RUNS inputs (default 300 000) from the fixed FUZZ_SEED (default 1), so a CI run is
-# reproducible, within FUZZ_SECONDS (default 45). Longer local runs: FUZZ_SEED=0 (random)
+# reproducible, within FUZZ_SECONDS (default 30). Longer local runs: FUZZ_SEED=0 (random)
 # FUZZ_RUNS=-1 FUZZ_SECONDS=600. Needs Debian's clang and libclang-rt-14-dev.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-SECONDS_EACH=${FUZZ_SECONDS:-45}
+SECONDS_EACH=${FUZZ_SECONDS:-30}
 OUT=${GRANULE_FUZZ_DIR:-build-fuzz}
 mkdir -p "$OUT"
 CXX=${FUZZ_CXX:-clang++}

@@ -6,7 +6,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 BUILD=${GRANULE_ASAN_DIR:-build-asan}
 cmake -S . -B "$BUILD" -DCMAKE_BUILD_TYPE=None -DGRANULE_BUILD_EXAMPLES=OFF \
-  -DGRANULE_BUILD_BENCH=OFF \
+  -DGRANULE_BUILD_BENCH=OFF -DGRANULE_UNITY_TESTS=ON \
   -DCMAKE_CXX_FLAGS="-O1 -g1 -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined"
 cmake --build "$BUILD" -j2 --target granule_sanitize
 # Two byte-identity checks of the integrator's fused and deferred paths are left out here

@@ -6,7 +6,7 @@ lap() { echo "== $1: $SECONDS s since the start"; }  # where a CI run's time goe
 bash .ci/install-deps.sh
 lap "dependencies installed"
 BUILD=${GRANULE_BUILD_DIR:-build}
-cmake -S . -B "$BUILD" -DCMAKE_BUILD_TYPE=Release -DGRANULE_WERROR=ON
+cmake -S . -B "$BUILD" -DCMAKE_BUILD_TYPE=Release -DGRANULE_WERROR=ON -DGRANULE_UNITY_TESTS=ON
 cmake --build "$BUILD" -j2
 lap "built"
 ctest --test-dir "$BUILD" -j2 --output-on-failure

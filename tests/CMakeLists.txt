@@ -16,12 +16,28 @@ target_compile_options(granule_test_main PUBLIC -UNDEBUG)
 target_compile_definitions(granule_test_main PUBLIC
   GRANULE_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/examples/hall_flow/data")
 
+# GRANULE_UNITY_TESTS: a target's files compiled in batches, one translation unit each, sized
+# so that a target is an even number of batches (two compile jobs on a 2-core CI). Each test file
+# instantiates the same Simulation<...> types; a batch parses the headers and optimises those
+# instantiations once instead of four times (four unit files: 68 s as one unit against 118 s
+# as four on a 2-core CI machine). The files must then not clash: helpers of a file live in
+# an anonymous namespace under names no other file uses.
+function(granule_test_batches target files_per_batch)
+  if(GRANULE_UNITY_TESTS)
+    set_target_properties(${target} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE ${files_per_batch})
+  endif()
+endfunction()
+
+set(_batch_unit 4)        # 24 files: 6 batches
+set(_batch_validation 5)  # 10 files: 2
+set(_batch_extension 3)   # 5 files: 2
 foreach(suite unit validation extension)
   file(GLOB _sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${suite}/*.cpp)
   if(_sources)
     add_executable(granule_${suite} ${_sources})
     target_link_libraries(granule_${suite} PRIVATE granule_test_main)
     granule_enable_warnings(granule_${suite})
+    granule_test_batches(granule_${suite} ${_batch_${suite}})
     doctest_discover_tests(granule_${suite} TEST_PREFIX "${suite}: "
       PROPERTIES LABELS ${suite} TIMEOUT 600)
   endif()
@@ -40,6 +56,7 @@ foreach(t ${GRANULE_SANITIZE_TESTS})
 endforeach()
 add_executable(granule_sanitize EXCLUDE_FROM_ALL ${_san_sources})
 target_link_libraries(granule_sanitize PRIVATE granule_test_main)
+granule_test_batches(granule_sanitize 6)
 
 # The native build (.ci/native-fast-paths.sh, -march=native) compiles only what exercises the
 # ISA-specific paths (AVX-512 narrow phase, gathers, state transposes, transposed accumulation,
@@ -53,6 +70,19 @@ endforeach()
 file(GLOB _extension_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/extension/*.cpp)
 add_executable(granule_native EXCLUDE_FROM_ALL ${_native_sources} ${_extension_sources})
 target_link_libraries(granule_native PRIVATE granule_test_main)
+granule_test_batches(granule_native 7)
+
+# The AVX2 paths on a machine whose native build is AVX-512 (.ci/native-fast-paths.sh builds
+# this with -march=x86-64-v3): 4-wide batches and AVX2 hardware gathers in the batched kernels,
+# the fast roots, the history gathers and scatters. Two batches: [laws, roots], [fast paths].
+set(GRANULE_AVX2_TESTS test_batched_laws test_fast_math test_fast_paths)
+set(_avx2_sources)
+foreach(t ${GRANULE_AVX2_TESTS})
+  list(APPEND _avx2_sources ${CMAKE_CURRENT_SOURCE_DIR}/unit/${t}.cpp)
+endforeach()
+add_executable(granule_avx2 EXCLUDE_FROM_ALL ${_avx2_sources})
+target_link_libraries(granule_avx2 PRIVATE granule_test_main)
+granule_test_batches(granule_avx2 2)
 
 # The headers' layers (tests/layers/check_layers.py): no header includes a higher layer.
 find_package(Python3 COMPONENTS Interpreter)

@@ -4,7 +4,7 @@
 //  (1) ConstantPush: F_n = F0 while touching (a "hard" constant-force contact). A sphere hitting a
 //      plane at v decelerates uniformly: max overlap m v^2 / (2 F0), duration 2 m v / F0, rebound
 //      at v (elementary kinematics). It also counts its calls, so "used" is proven directly.
-//  (2) CountingSpring: a linear spring F = k delta with its own History counting the steps of each
+//  (2) CountedSpring: a linear spring F = k delta with its own History counting the steps of each
 //      contact; a head-on pair collision lasts pi sqrt(m*/k) (harmonic half period) and the
 //      history must count exactly the contact's steps (history kept from step to step).
 // Tolerances: the contact starts and ends between steps; at dt = duration/2000 that costs
@@ -36,7 +36,7 @@ struct ConstantPush {
 };
 static_assert(NormalLaw<ConstantPush>);
 
-struct CountingSpring {
+struct CountedSpring {
   double stiffness = 100.0;  ///< k [N/m]
   struct Params {
     double k;
@@ -50,7 +50,7 @@ struct CountingSpring {
     return {p.k * g.overlap * g.normal, Vec3::Zero(), Vec3::Zero()};
   }
 };
-static_assert(ContactModel<CountingSpring>);
+static_assert(ContactModel<CountedSpring>);
 }  // namespace
 
 TEST_CASE("a user-defined normal law in Contact<> is used by Simulation (constant-force impact)") {
@@ -91,8 +91,8 @@ TEST_CASE("a whole user ContactModel (not Contact<>) with its own History works 
   const Material mat{1e9, 0.3, 2000};
   const double m = 4.0 / 3.0 * pi * r * r * r * mat.density, m_eff = 0.5 * m;
   const double duration = pi * std::sqrt(m_eff / k), dt = duration / 2000;
-  Simulation<CountingSpring, VelocityVerlet, VerletList<CellGrid>> sim({.dt = dt},
-                                                                     CountingSpring{k});
+  Simulation<CountedSpring, VelocityVerlet, VerletList<CellGrid>> sim({.dt = dt},
+                                                                     CountedSpring{k});
   const MaterialId id = sim.add_material(mat);
   sim.set_pair(id, id, {});
   const ParticleId a = sim.add_particle({.position = {-r - v * dt, 0, 0}, .velocity = {0.5 * v, 0, 0},

@@ -20,7 +20,7 @@ using namespace granule;
 using user::CohesiveModel;
 
 namespace {
-constexpr double radius = 1e-3, w = 5.0, gap_c = 2e-5;  // [m], [J/m^2], s_c [m]
+constexpr double r_p = 1e-3, w = 5.0, gap_c = 2e-5;  // [m], [J/m^2], s_c [m]
 
 PairProperties cohesive_pair() {
   return PairProperties{.restitution = 0.3, .sliding = 0.3, .rolling = 0.01}
@@ -39,7 +39,7 @@ struct Setup {
     sim.set_pair(glass, glass, cohesive_pair());
   }
   ParticleId add(const Vec3& x, const Vec3& v = Vec3::Zero()) {
-    return sim.add_particle({.position = x, .velocity = v, .radius = radius, .material = glass});
+    return sim.add_particle({.position = x, .velocity = v, .radius = r_p, .material = glass});
   }
 };
 
@@ -65,13 +65,13 @@ TEST_CASE("a ranged user law: pull-off force across a gap between two spheres, b
   // equal spheres: R* = r/2, so F_c = 3/2 pi w r/2 (Johnson, Kendall, Roberts 1971). Apart, the
   // law's force is exactly -F_c (no spring, no damping), so the kernels must give it to round-off
   // of the product 3/2 pi w R* (1e-12 relative).
-  const double f_c = 1.5 * pi * w * 0.5 * radius;
+  const double f_c = 1.5 * pi * w * 0.5 * r_p;
   for (const KernelPolicy kernel : {KernelPolicy::scalar, KernelPolicy::simd}) {
     for (const double gap : {0.5 * gap_c, 1.5 * gap_c}) {
       CAPTURE(static_cast<int>(kernel));
       CAPTURE(gap);
       Setup<VerletList<CellGrid>> s(kernel);
-      const ParticleId a = s.add({0, 0, 0}), b = s.add({2 * radius + gap, 0, 0});
+      const ParticleId a = s.add({0, 0, 0}), b = s.add({2 * r_p + gap, 0, 0});
       s.sim.step();
       CHECK(s.sim.kernel_in_use() == kernel);
       if (gap < gap_c) {
@@ -90,13 +90,13 @@ TEST_CASE("a ranged user law: pull-off force across a gap between two spheres, b
 
 TEST_CASE("a ranged user law against walls: plane and cylinder, with and without near lists") {
   // sphere-wall: R* = r, F_c = 3/2 pi w r, toward the wall
-  const double f_c = 1.5 * pi * w * radius;
+  const double f_c = 1.5 * pi * w * r_p;
   const auto run = [&](auto search, KernelPolicy kernel, double gap) {
     Setup<decltype(search)> s(kernel, search);
     s.sim.add_wall(Plane{{0, 0, 0}, {0, 0, 1}}, s.glass);
     s.sim.add_wall(Cylinder{.base = {0, 0, -1}, .axis = {0, 0, 1}, .radius = 0.02, .length = 2}, s.glass);
-    const ParticleId floor = s.add({0, 0, radius + gap});                 // above the plane
-    const ParticleId side = s.add({0.02 - radius - gap, 0, 0.01});        // inside the cylinder
+    const ParticleId floor = s.add({0, 0, r_p + gap});                 // above the plane
+    const ParticleId side = s.add({0.02 - r_p - gap, 0, 0.01});        // inside the cylinder
     s.sim.run(3);
     return std::pair{s.sim.force(floor), s.sim.force(side)};
   };
@@ -124,7 +124,7 @@ TEST_CASE("a Verlet list rebuilds in time for a ranged law: (skin - reach)/2, no
   const auto onset = [](auto search) {
     Setup<decltype(search)> s(KernelPolicy::simd, search);
     s.add({0, 0, 0}, {0.05, 0, 0});
-    s.add({2 * radius + 3e-5, 0, 0}, {-0.05, 0, 0});
+    s.add({2 * r_p + 3e-5, 0, 0}, {-0.05, 0, 0});
     for (int k = 0; k < 2000; ++k) {
       s.sim.step();
       if (s.sim.pair_contact_count() > 0) return k;
@@ -143,13 +143,13 @@ TEST_CASE("a ranged law's errors: skin below the range, a search without reach, 
   {
     Setup<VerletList<CellGrid>> s(KernelPolicy::simd, VerletList<CellGrid>{1e-5});  // skin < s_c
     s.add({0, 0, 0});
-    s.add({3 * radius, 0, 0});
+    s.add({3 * r_p, 0, 0});
     CHECK_THROWS_WITH_AS(s.sim.step(), doctest::Contains("skin"), ConfigError);
   }
   {
     Setup<TouchingPairs> s(KernelPolicy::simd);
     s.add({0, 0, 0});
-    s.add({3 * radius, 0, 0});
+    s.add({3 * r_p, 0, 0});
     CHECK_THROWS_WITH_AS(s.sim.step(), doctest::Contains("ReachAwareSearch"), ConfigError);
   }
   PairProperties p;
@@ -177,7 +177,7 @@ TEST_CASE("a ranged law's errors: skin below the range, a search without reach, 
 TEST_CASE("named pair properties are checkpointed and checked on restore") {
   Setup<VerletList<CellGrid>> a(KernelPolicy::simd);
   a.add({0, 0, 0});
-  a.add({2 * radius + 0.5 * gap_c, 0, 0});
+  a.add({2 * r_p + 0.5 * gap_c, 0, 0});
   a.sim.run(5);
   const std::vector<std::byte> image = checkpoint_bytes(a.sim);
   {  // the same properties: restored, and the run goes on as the uninterrupted one

@@ -13,6 +13,10 @@
 
 namespace granule::test {
 
+/// The "rigid" plane of the impact tests: E = 1e25 Pa makes E* = E_sphere / (1 - nu^2) to 1e-14
+/// (Chung & Ooi 2011 model the wall as rigid).
+inline const Material rigid{1e25, 0.25, 7000};
+
 struct ImpactSetup {
   Material sphere{};
   Material wall{};              ///< material of the Plane (against_wall only)

@@ -54,7 +54,7 @@ std::string binary_stl(const std::vector<std::array<std::array<float, 3>, 3>>& t
 
 // The message of the InputError thrown by f (empty when nothing is thrown).
 template <class F>
-std::string error_of(F&& f) {
+std::string stl_error_of(F&& f) {
   try {
     f();
   } catch (const InputError& e) {
@@ -95,47 +95,47 @@ TEST_CASE("bad STL files give an InputError naming the problem") {
     return std::string(" facet normal 0 0 1\n outer loop\n vertex 0 0 0\n vertex 1 0 0\n vertex ") +
            v3 + "\n endloop\n endfacet\n";
   };
-  CHECK(error_of([&] { read_stl(write_file("empty.stl", "")); }).find("empty file") != std::string::npos);
-  CHECK(error_of([&] { read_stl(write_file("blank.stl", "  \n\n ")); }).find("empty") != std::string::npos);
-  CHECK(error_of([&] { read_stl((temp_dir() / "does_not_exist.stl").string()); })
+  CHECK(stl_error_of([&] { read_stl(write_file("empty.stl", "")); }).find("empty file") != std::string::npos);
+  CHECK(stl_error_of([&] { read_stl(write_file("blank.stl", "  \n\n ")); }).find("empty") != std::string::npos);
+  CHECK(stl_error_of([&] { read_stl((temp_dir() / "does_not_exist.stl").string()); })
             .find("cannot open") != std::string::npos);
-  CHECK(error_of([&] { read_stl(write_file("none.stl", "solid x\nendsolid x\n")); })
+  CHECK(stl_error_of([&] { read_stl(write_file("none.stl", "solid x\nendsolid x\n")); })
             .find("no triangle") != std::string::npos);
   // truncated: the file stops inside a facet, or before endsolid
   std::string cut = two_facets;
   cut.resize(cut.find("vertex 1 1 0\n  endloop") + 9);
-  CHECK(error_of([&] { read_stl(write_file("cut.stl", cut)); }).find("end of file") != std::string::npos);
+  CHECK(stl_error_of([&] { read_stl(write_file("cut.stl", cut)); }).find("end of file") != std::string::npos);
   std::string noend = two_facets;
   noend.resize(noend.find("endsolid"));
-  CHECK(error_of([&] { read_stl(write_file("noend.stl", noend)); }).find("no 'endsolid'") !=
+  CHECK(stl_error_of([&] { read_stl(write_file("noend.stl", noend)); }).find("no 'endsolid'") !=
         std::string::npos);
   // malformed: a bad number, a misspelt keyword (the line number is reported)
-  const std::string bad_num = error_of(
+  const std::string bad_num = stl_error_of(
       [&] { read_stl(write_file("num.stl", "solid a\n" + facet("1 1 x") + "endsolid a\n")); });
   CHECK(bad_num.find("'x' is not a number") != std::string::npos);
   CHECK(bad_num.find("line 6") != std::string::npos);  // "vertex 1 1 x" is line 6
   std::string typo = two_facets;
   typo.replace(typo.find("outer"), 5, "outre");
-  CHECK(error_of([&] { read_stl(write_file("typo.stl", typo)); }).find("expected 'outer'") !=
+  CHECK(stl_error_of([&] { read_stl(write_file("typo.stl", typo)); }).find("expected 'outer'") !=
         std::string::npos);
-  CHECK(error_of([&] { read_stl(write_file("junk.stl", "hello")); }).find("neither") != std::string::npos);
-  CHECK(error_of([&] { read_stl(write_file("nan.stl", "solid a\n" + facet("1 nan 0") + "endsolid a\n")); })
+  CHECK(stl_error_of([&] { read_stl(write_file("junk.stl", "hello")); }).find("neither") != std::string::npos);
+  CHECK(stl_error_of([&] { read_stl(write_file("nan.stl", "solid a\n" + facet("1 nan 0") + "endsolid a\n")); })
             .find("non-finite") != std::string::npos);
   // binary: size not matching the facet count
   const std::vector<std::array<std::array<float, 3>, 3>> tris = {
       {{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}}, {{{0, 0, 0}, {1, 0, 0}, {0, 1, 1}}}};
-  CHECK(error_of([&] { read_stl(write_file("trunc.stl", binary_stl(tris, "bin", 7))); })
+  CHECK(stl_error_of([&] { read_stl(write_file("trunc.stl", binary_stl(tris, "bin", 7))); })
             .find("truncated") != std::string::npos);
   // degenerate: collinear vertices, a repeated vertex
   const std::string degenerate = "solid a\n" + facet("1 1 0") + facet("2 0 0") + "endsolid a\n";
-  CHECK(error_of([&] { read_stl(write_file("degen.stl", degenerate)); }).find("degenerate") !=
+  CHECK(stl_error_of([&] { read_stl(write_file("degen.stl", degenerate)); }).find("degenerate") !=
         std::string::npos);
   StlOptions skip;
   skip.skip_degenerate = true;
   const TriangleSoup s = read_stl(write_file("degen.stl", degenerate), skip);
   CHECK(s.triangles.size() == 1);
   CHECK(s.skipped_degenerate == 1);
-  CHECK(error_of([&] {
+  CHECK(stl_error_of([&] {
           read_stl(write_file("alldegen.stl", "solid a\n" + facet("0 0 0") + "endsolid a\n"), skip);
         }).find("every facet is degenerate") != std::string::npos);
   CHECK_THROWS_AS(read_stl(write_file("square.stl", two_facets), -1.0), InputError);

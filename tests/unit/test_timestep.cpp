@@ -33,7 +33,7 @@ std::string capture_stderr(F&& f) {
   std::fclose(tmp);
   return out;
 }
-using Sim = Simulation<Contact<Hertz, Mindlin, Cdt>, VelocityVerlet, BruteForce>;
+using TimestepSim = Simulation<Contact<Hertz, Mindlin, Cdt>, VelocityVerlet, BruteForce>;
 }  // namespace
 
 TEST_CASE("rayleigh_time equals the LIGGGHTS formula evaluated by hand") {
@@ -45,7 +45,7 @@ TEST_CASE("rayleigh_time equals the LIGGGHTS formula evaluated by hand") {
   CHECK(rayleigh_time(0.36364e-3 / 2, ref) == doctest::Approx(2.7915070703747127e-05).epsilon(1e-12));
   CHECK(5e-6 / rayleigh_time(0.36364e-3 / 2, ref) == doctest::Approx(0.179).epsilon(2e-3));
   // Simulation takes the smallest over its particles
-  Sim sim({.dt = 1e-9});
+  TimestepSim sim({.dt = 1e-9});
   const MaterialId m = sim.add_material(ref);
   sim.add_particle({.position = {0, 0, 0}, .radius = 1e-3, .material = m});
   sim.add_particle({.position = {1, 0, 0}, .radius = 0.36364e-3 / 2, .material = m});
@@ -56,7 +56,7 @@ TEST_CASE("hertz_time: 2.87 (m*^2 / (R* E*^2 v))^(1/5)") {
   // m* = 1e-4 kg, R* = 1e-3 m, E* = 1e10 Pa, v = 1 m/s: (1e-8 / (1e-3 1e20))^0.2 = 1e-5 -> 2.87e-5 s
   CHECK(hertz_time(1e-4, 1e-3, 1e10, 1.0) == doctest::Approx(2.87e-5).epsilon(1e-12));
   // Simulation: the shortest over particle-particle (m/2, r/2) and particle-wall (m, r) contacts
-  Sim sim({.dt = 1e-9});
+  TimestepSim sim({.dt = 1e-9});
   const Material mat{1e9, 0.3, 1000};
   const MaterialId m = sim.add_material(mat);
   const ParticleId p = sim.add_particle({.position = {0, 0, 1}, .radius = 1e-3, .material = m});
@@ -71,7 +71,7 @@ TEST_CASE("hertz_time: 2.87 (m*^2 / (R* E*^2 v))^(1/5)") {
 TEST_CASE("dt above 20% of the Rayleigh time warns once on stderr, below it is silent") {
   const Material mat{1e9, 0.3, 1000};  // r = 1 mm: t_R = 5.4733e-6 s
   {
-    Sim sim({.dt = 2e-6});  // 0.37 t_R
+    TimestepSim sim({.dt = 2e-6});  // 0.37 t_R
     const MaterialId m = sim.add_material(mat);
     sim.set_pair(m, m, {.restitution = 0.5});
     sim.add_particle({.radius = 1e-3, .material = m});
@@ -84,14 +84,14 @@ TEST_CASE("dt above 20% of the Rayleigh time warns once on stderr, below it is s
     CHECK(later.empty());
   }
   {
-    Sim sim({.dt = 1e-6});  // 0.18 t_R
+    TimestepSim sim({.dt = 1e-6});  // 0.18 t_R
     const MaterialId m = sim.add_material(mat);
     sim.set_pair(m, m, {.restitution = 0.5});
     sim.add_particle({.radius = 1e-3, .material = m});
     CHECK(capture_stderr([&] { sim.run(3); }).empty());
   }
   {
-    Sim sim({.dt = 2e-6, .timestep_warning = false});  // warning switched off
+    TimestepSim sim({.dt = 2e-6, .timestep_warning = false});  // warning switched off
     const MaterialId m = sim.add_material(mat);
     sim.set_pair(m, m, {.restitution = 0.5});
     sim.add_particle({.radius = 1e-3, .material = m});
@@ -100,7 +100,7 @@ TEST_CASE("dt above 20% of the Rayleigh time warns once on stderr, below it is s
 }
 
 TEST_CASE("two particle materials without their cross pair: ConfigError at the first step") {
-  Sim sim({.dt = 1e-9});
+  TimestepSim sim({.dt = 1e-9});
   const MaterialId a = sim.add_material({1e9, 0.3, 1000});
   const MaterialId b = sim.add_material({2e9, 0.3, 1000});
   sim.set_pair(a, a, {.restitution = 0.5});

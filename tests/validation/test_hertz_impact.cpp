@@ -38,7 +38,6 @@ const NamedMaterial chung_ooi_materials[] = {
     {"aluminium oxide", {380e9, 0.23, 4000}},
     {"cast iron", {100e9, 0.25, 7000}},
 };
-const Material rigid{1e25, 0.25, 7000};
 
 void check_against_hertz(const ImpactResult& r, double speed) {
   const double d = hertz_max_overlap(r.m_eff, r.r_eff, r.e_eff, speed);

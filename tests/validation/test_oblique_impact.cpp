@@ -38,7 +38,6 @@ using namespace granule::test;
 
 namespace {
 const Material alumina{380e9, 0.23, 4000};
-const Material rigid{1e25, 0.25, 7000};
 
 struct Case {
   double mu, angle_deg, e;

@@ -32,7 +32,6 @@ using namespace granule::test;
 
 namespace {
 const Material glass{48e9, 0.20, 2800};
-const Material rigid{1e25, 0.25, 7000};
 }  // namespace
 
 TEST_CASE_TEMPLATE("default (no clipping): achieved restitution equals the input e", Law, Hertz,

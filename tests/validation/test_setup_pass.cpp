@@ -16,14 +16,14 @@
 using namespace granule;
 
 namespace {
-using Model = Contact<Hertz, Mindlin, NoRolling>;
+using SetupModel = Contact<Hertz, Mindlin, NoRolling>;
 const Material mat{1e7, 0.3, 2500};
 }  // namespace
 
 TEST_CASE("set-up pass: no tangential spring increment (LIGGGHTS shearupdate = 0)") {
   const double r = 1e-3, dt = 1e-6, v0 = 0.1;
   SUBCASE("sphere on a plane") {
-    Simulation<Model, VelocityVerlet, BruteForce> sim({.dt = dt});
+    Simulation<SetupModel, VelocityVerlet, BruteForce> sim({.dt = dt});
     const MaterialId m = sim.add_material(mat);
     sim.set_pair(m, m, {.restitution = 1.0, .sliding = 0.9, .rolling = 0.0});
     sim.add_wall(Plane{{0, 0, 0}, {0, 0, 1}}, m);
@@ -38,7 +38,7 @@ TEST_CASE("set-up pass: no tangential spring increment (LIGGGHTS shearupdate = 0
     CHECK(std::abs(f_setup) < 1e-8 * std::abs(f1));
   }
   SUBCASE("two spheres") {
-    Simulation<Model, VelocityVerlet, BruteForce> sim({.dt = dt});
+    Simulation<SetupModel, VelocityVerlet, BruteForce> sim({.dt = dt});
     const MaterialId m = sim.add_material(mat);
     sim.set_pair(m, m, {.restitution = 1.0, .sliding = 0.9, .rolling = 0.0});
     const ParticleId a = sim.add_particle({.position = {0, 0, 0}, .velocity = {v0, 0, 0}, .radius = r, .material = m});

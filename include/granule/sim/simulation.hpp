@@ -172,8 +172,7 @@ class Simulation {
   /// derived at the last set-up (guards::derived_speed_bound; before the first, from now).
   double speed_bound() const {
     if (cfg_.max_speed > 0.0) return cfg_.max_speed;
-    if (derived_speed_ > 0.0) return derived_speed_;
-    return guards::derived_speed_bound(st_.particles, cfg_.gravity, st_.has_domain ? &st_.domain : nullptr);
+    return derived_speed_ > 0.0 ? derived_speed_ : derive_speed_bound();
   }
   /// Overlaps above Config::initial_overlap_fraction found by the last set-up (pairs and walls).
   std::size_t initial_overlaps() const { return initial_overlaps_; }
@@ -453,7 +452,17 @@ class Simulation {
     pair_engine_.list_changed();
     compute_forces<false>();
     st_.needs_setup = false;
-    derived_speed_ = guards::derived_speed_bound(st_.particles, cfg_.gravity, st_.has_domain ? &st_.domain : nullptr);
+    start_guards();
+  }
+
+  /// guards::derived_speed_bound of the current state (particles, gravity, the domain if any).
+  double derive_speed_bound() const {
+    return guards::derived_speed_bound(st_.particles, cfg_.gravity, st_.has_domain ? &st_.domain : nullptr);
+  }
+  /// After a set-up or a restore: the speed bound derived again, and the next steps guarded as
+  /// the first ones (guard_due).
+  void start_guards() {
+    derived_speed_ = derive_speed_bound();
     guard_origin_ = st_.steps;
   }
 
@@ -556,8 +565,7 @@ class Simulation {
     moved_ = unbounded;
     // (the guards' derived speed bound is not part of a checkpoint: derived again from the
     // restored state, and the first steps after the restore are guarded as after a set-up)
-    derived_speed_ = guards::derived_speed_bound(st_.particles, cfg_.gravity, st_.has_domain ? &st_.domain : nullptr);
-    guard_origin_ = st_.steps;
+    start_guards();
     if (!st_.needs_setup) {
       build_params();
       st_.params_dirty = false;
