@@ -32,7 +32,7 @@ struct Bead {
     sim.add_wall(granule::Plane{{0, 0, 0}, {0, 0, 1}}, glass);
     p = sim.add_particle({.position = x, .velocity = v, .angular_velocity = w, .radius = 1e-3, .material = glass});
   }
-  const char* kernel() const { return sim.kernel_in_use() == granule::KernelPolicy::simd ? "simd" : "scalar"; }
+  const char* kernel() const { return granule::to_string(sim.kernel_in_use()).data(); }
 };
 
 // Drops the bead onto the floor at 0.05 m/s and reports whether it rebounds or is caught by the

@@ -6,7 +6,7 @@ set(_cases
   "wrong_return|a NormalLaw needs `NormalForce<double> force"
   "bad_tangential|a TangentialLaw needs `TangentialForce<double> force"
   "bad_integrator|an Integrator needs `void before_force"
-  "not_batched|a batched model needs its laws .or its evaluate. written as templates on the number type"
+  "not_batched|the rolling law keeps a History that is not a template on the number type"
   "history_not_storable|one holding heap data .std::vector, pointers. needs its own")
 foreach(entry ${_cases})
   string(REPLACE "|" ";" parts "${entry}")

@@ -51,3 +51,8 @@ TEST_CASE("stock policies satisfy their concepts (static_assert in this file)") 
   CHECK(Contact<Hertz, Mindlin, Cdt>::name() == "hertz+mindlin+cdt");
   CHECK(Contact<Hooke>::name() == "hooke+no_friction+no_rolling");
 }
+
+TEST_CASE("KernelPolicy names itself for logs") {
+  static_assert(to_string(KernelPolicy::simd) == "simd" && to_string(KernelPolicy::scalar) == "scalar");
+  CHECK(to_string(KernelPolicy::simd) != to_string(KernelPolicy::scalar));
+}

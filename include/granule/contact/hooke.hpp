@@ -9,6 +9,9 @@
 // Tangential law inputs as LIGGGHTS: kt = kn, gamma_t = gamma_n (0 with tangential_damping off).
 // For a linear spring-dashpot the restitution is exactly e = exp(-pi zeta / sqrt(1 - zeta^2))
 // with zeta = gamma_n / (2 sqrt(m* kn)), which the formula above inverts.
+// Evaluated as kn = c (R*^2 m*)^(1/5) with the material pair's c = 16/15 E*^(4/5) (15 V^2/16)^(1/5)
+// (the same powers collected: R*^(1/2 - 1/10) m*^(1/5)): one fifth root per contact and no
+// square root or reciprocal; it differs from LIGGGHTS' order of operations by round-off.
 #include <granule/core/contact_geometry.hpp>
 #include <granule/core/math.hpp>
 #include <granule/core/mixing.hpp>
@@ -29,22 +32,21 @@ struct Hooke {
   struct Params {
     double young_eff;  ///< E* [Pa]
     double damp;       ///< 1 / (1 + (pi/ln e)^2) [-]; 0 for e = 1
+    double stiffness;  ///< c = 16/15 E*^(4/5) (15 V^2 / 16)^(1/5): kn = c (R*^2 m*)^(1/5)
   };
   Params make_params(const MaterialPair& mp) const {
     const double l = std::log(mp.pair.restitution);
     const double damp = l == 0.0 ? 0.0 : 1.0 / (1.0 + (pi / l) * (pi / l));
-    return {effective_young(mp.a, mp.b), damp};
+    const double e = effective_young(mp.a, mp.b), v2 = characteristic_velocity * characteristic_velocity;
+    return {e, damp, 16.0 / 15.0 * std::pow(e, 0.8) * std::pow(15.0 / 16.0 * v2, 0.2)};
   }
 
   /// One body for every number type T (core/math.hpp).
   template <class T>
   NormalForce<T> force(const ContactGeometry<T>& g, const Params& p) const {
-    const T sqrt_r = sqrt_nonneg(g.r_eff);
-    const double v2 = characteristic_velocity * characteristic_velocity;
     // x^(1/5) as exp(log(x) / 5) (x > 0): a few ulps, without pow's special cases (about twice
     // as fast batched)
-    const T kn = (16.0 / 15.0) * sqrt_r * p.young_eff *
-                 exp(0.2 * log(15.0 * g.m_eff * v2 * rcp(16.0 * sqrt_r * p.young_eff)));
+    const T kn = p.stiffness * exp(0.2 * log(g.r_eff * g.r_eff * g.m_eff));
     const T gamma_n = sqrt_nonneg(4.0 * g.m_eff * kn * p.damp);
     const T elastic = kn * g.overlap;
     T total = elastic - gamma_n * g.normal_velocity;

@@ -269,11 +269,16 @@ struct contact_laws<C<N, T, R>> {
   using tangential = T;
   using rolling = R;
 };
+/// A law without a History, or with one declared as `template <class T> struct State`.
+template <class L>
+constexpr bool history_is_template() {
+  return !has_history_v<L> || HasStateTemplate<L>;
+}
 template <class L>
 std::string law_reason(const char* role, bool accepts_batch) {
   std::string who = std::string(role) + " law";
   if constexpr (requires { L::name; }) who += " '" + std::string(L::name) + "'";
-  if (has_history_v<L> && !HasStateTemplate<L>)
+  if (!history_is_template<L>())
     return who + " keeps a History that is not a template on the number type: declare `template <class T> "
                  "struct State { ... }; using History = State<double>;` with members of T and Vec3T<T>";
   if (!accepts_batch)
@@ -314,6 +319,21 @@ std::string batched_model_reason() {
 /// with a sentence for the first thing missing.
 template <class M>
 constexpr bool check_batched_model() {
+  if constexpr (detail::contact_laws<M>::is_contact) {  // a Contact<N, T, R>: name the law
+    using C = detail::contact_laws<M>;
+    static_assert(detail::history_is_template<typename C::normal>(),
+                  "the normal law keeps a History that is not a template on the number type: declare "
+                  "`template <class T> struct State { ... }; using History = State<double>;` with members of T "
+                  "and Vec3T<T>");
+    static_assert(detail::history_is_template<typename C::tangential>(),
+                  "the tangential law keeps a History that is not a template on the number type: declare "
+                  "`template <class T> struct State { ... }; using History = State<double>;` with members of T "
+                  "and Vec3T<T>");
+    static_assert(detail::history_is_template<typename C::rolling>(),
+                  "the rolling law keeps a History that is not a template on the number type: declare "
+                  "`template <class T> struct State { ... }; using History = State<double>;` with members of T "
+                  "and Vec3T<T>");
+  }
   static_assert(requires { typename M::template State<simd::Batch>; },
                 "a batched model needs `template <class T> struct State` (History = State<double>); for "
                 "Contact<N, T, R>: every law that keeps state declares `template <class T> struct State` and "

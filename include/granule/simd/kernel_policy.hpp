@@ -6,8 +6,13 @@
 // BatchedContactModel (core/concepts.hpp; otherwise the scalar kernel runs, with a one-time
 // warning, and Simulation::kernel_in_use() says so). Both give the same contacts and forces to
 // round-off (tests/unit/test_batched_laws.cpp, test_fast_paths.cpp).
+#include <string_view>
+
 namespace granule {
 
 enum class KernelPolicy { scalar, simd };
+
+/// "scalar" or "simd" (for logs and reports: `to_string(sim.kernel_in_use())`).
+constexpr std::string_view to_string(KernelPolicy k) { return k == KernelPolicy::simd ? "simd" : "scalar"; }
 
 }  // namespace granule
