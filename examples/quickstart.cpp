@@ -1,52 +1,50 @@
 // SPDX-License-Identifier: MIT
-// Quick start: a steel ball dropped on a steel floor; prints the rebound heights.
+// Quick start: 400 steel spheres poured into a cylinder; the time step from the Rayleigh time,
+// ParaView output every 5 ms (quickstart_out/particles_NNN.vtu), the kinetic energy printed.
 #include <granule/granule.hpp>
 
 #include <cstdio>
+#include <filesystem>
 
 int main() {
   using namespace granule;
-  using Model = Contact<Hertz, Mindlin, Cdt>;
-  Simulation<Model, VelocityVerlet, VerletList<CellGrid>> sim({.dt = 1e-7, .gravity = {0, 0, -9.81}});
-  MaterialId steel = sim.add_material({.young = 208e9, .poisson = 0.267, .density = 7980});
-  sim.set_pair(steel, steel, {.restitution = 0.3, .sliding = 0.5, .rolling = 0.5});
-  WallId floor = sim.add_wall(Plane{{0, 0, 0}, {0, 0, 1}}, steel);
-  ParticleId p = sim.add_particle({.position = {0, 0, 0.002}, .velocity = {0, 0, -1},
-                                   .angular_velocity = {0, 0, 0}, .radius = 1e-3, .material = steel});
-  std::printf("Rayleigh time %.3g s, Hertz time at 1 m/s %.3g s, dt %.3g s\n", sim.rayleigh_time(),
-              sim.hertz_time(1.0), sim.dt());
+  using Model = Contact<Hertz, Mindlin, Cdt>;  // normal, tangential, rolling law
+  Simulation<Model, VelocityVerlet, VerletList<CellGrid>> sim({.dt = 1e-6, .gravity = {0, 0, -9.81}});
+  // a softened steel (E 1e7 Pa instead of 2e11, as DEM calibrations do: a 140x longer time step)
+  const MaterialId steel = sim.add_material({.young = 1e7, .poisson = 0.3, .density = 7980});
+  sim.set_pair(steel, steel, {.restitution = 0.3, .sliding = 0.5, .rolling = 0.1});
+  sim.add_wall(Plane{{0, 0, 0}, {0, 0, 1}}, steel);  // the floor
+  sim.add_wall(Cylinder{.base = {0, 0, 0}, .axis = {0, 0, 1}, .radius = 0.01, .length = 0.05}, steel);
+  // a loose lattice of spheres of 0.6-0.9 mm radius above the floor
+  int n = 0;
+  for (int k = 0; k < 16; ++k)
+    for (int j = -3; j <= 3; ++j)
+      for (int i = -3; i <= 3; ++i) {
+        if (i * i + j * j > 10 || n == 400) continue;
+        const int size_class = ((i + 2 * j + 3 * k) % 4 + 4) % 4;  // four sizes, mixed
+        const double r = 0.6e-3 + 0.1e-3 * size_class;
+        sim.add_particle({.position = {2.2e-3 * i, 2.2e-3 * j, 2e-3 + 2.2e-3 * k}, .radius = r, .material = steel});
+        ++n;
+      }
+  // the time step: a fifth of the Rayleigh time of the smallest sphere (LIGGGHTS' rule of thumb)
+  sim.set_dt(0.2 * sim.rayleigh_time());
+  std::printf("%zu spheres, Rayleigh time %.3g s, dt %.3g s\n", sim.size(), sim.rayleigh_time(), sim.dt());
 
-  // Drop: 1 m/s downwards from 1 mm above the floor. Track the bounces for 0.1 s.
-  double apex = 0.0;
-  bool rising = false;
-  int bounce = 0;
-  const double v_in = 1.0;
-  while (sim.time() < 0.1 && bounce < 3) {
-    sim.step();
-    const double vz = sim.velocity(p).z();
-    if (!rising && vz > 0 && sim.force(p).z() < 0 && sim.position(p).z() > sim.radius(p)) {
-      rising = true;
-      std::printf("bounce %d: rebound speed %.4f m/s (e = %.4f)\n", bounce + 1, vz, vz / v_in);
-    }
-    if (rising) apex = std::max(apex, sim.position(p).z() - sim.radius(p));
-    if (rising && vz < 0) {
-      std::printf("          rebound height %.4g mm above the floor at t = %.4f s\n", apex * 1e3,
-                  sim.time());
-      rising = false;
-      apex = 0.0;
-      ++bounce;
-      break;  // one bounce is the demonstration; later ones are much slower to resolve
-    }
+  std::filesystem::create_directories("quickstart_out");
+  const auto every = static_cast<std::uint64_t>(5e-3 / sim.dt());
+  for (int frame = 0; frame <= 40; ++frame) {  // 0.2 s
+    char name[64];
+    std::snprintf(name, sizeof name, "quickstart_out/particles_%03d.vtu", frame);
+    io::write_particles_vtu(name, sim.particles());  // open the series in ParaView
+    if (frame % 8 == 0)
+      std::printf("t = %.3f s  kinetic energy %.3e J  contacts %zu\n", sim.time(), kinetic_energy(sim.particles()),
+                  sim.pair_contact_count() + sim.wall_contact_count());
+    sim.run(every);
   }
-  std::printf("t = %.4f s, %llu steps, position z = %.5f m, speed %.4f m/s\n", sim.time(),
-              static_cast<unsigned long long>(sim.steps()), sim.position(p).z(),
-              sim.velocity(p).norm());
-  sim.set_wall_enabled(floor, false);  // the floor can be removed at run time, like a plug
-  sim.run(1000);
-  std::printf("floor removed: after 1000 more steps the ball falls at %.4f m/s\n",
-              -sim.velocity(p).z());
-  std::printf("force on the ball: (%g, %g, %g) N, torque (%g, %g, %g) N m, angular velocity "
-              "|w| = %g rad/s\n",
-              sim.force(p).x(), sim.force(p).y(), sim.force(p).z(), sim.torque(p).x(),
-              sim.torque(p).y(), sim.torque(p).z(), sim.angular_velocity(p).norm());
+  std::printf("settled: highest sphere top at %.2f mm; frames in quickstart_out/\n", [&] {
+    double top = 0;
+    for (std::size_t i = 0; i < sim.size(); ++i)
+      top = std::max(top, sim.particles().position.get(i).z() + sim.particles().radius[i]);
+    return top * 1e3;
+  }());
 }

@@ -2,7 +2,8 @@
 #   granule_unit        formulas, geometry, containers, searches (fast)
 #   granule_validation  physics against analytic theory (Chung & Ooi 2011, Hertz, impulse theory)
 #   granule_extension   user-defined policies written outside include/
-# plus layers/ (no header includes a higher layer), compile_fail/ (broken user laws must fail
+# plus layers/ (no header includes a higher layer; the umbrella header includes every one),
+# setup/ (the set-up script), compile_fail/ (broken user laws must fail
 # with the library's message) and package/ (install + find_package consumer). Tests are optimised with asserts on: physics runs under an
 # unoptimised Eigen would be slow.
 find_package(doctest REQUIRED)
@@ -14,7 +15,8 @@ target_include_directories(granule_test_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(granule_test_main PUBLIC -UNDEBUG)
 # reference inputs kept in the repository (the hall-small anchor's cloud and STL files)
 target_compile_definitions(granule_test_main PUBLIC
-  GRANULE_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/examples/hall_flow/data")
+  GRANULE_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/examples/hall_flow/data"
+  GRANULE_TEST_FIXTURES_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 
 # GRANULE_UNITY_TESTS: a target's files compiled in batches, one translation unit each, sized
 # so that a target is an even number of batches (two compile jobs on a 2-core CI). Each test file
@@ -29,7 +31,7 @@ function(granule_test_batches target files_per_batch)
 endfunction()
 
 set(_batch_unit 4)        # 24 files: 6 batches
-set(_batch_validation 5)  # 10 files: 2
+set(_batch_validation 6)  # 11 files: 2
 set(_batch_extension 3)   # 5 files: 2
 foreach(suite unit validation extension)
   file(GLOB _sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${suite}/*.cpp)
@@ -92,6 +94,19 @@ if(Python3_Interpreter_FOUND)
                    ${PROJECT_SOURCE_DIR}/include)
   set_tests_properties("layers: no upward includes" PROPERTIES LABELS unit)
 endif()
+
+# The README's quick start is examples/quickstart.cpp verbatim; the documents' links resolve
+# (tests/docs).
+if(Python3_Interpreter_FOUND)
+  add_test(NAME "docs: README quick start and links"
+           COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/docs/check_readme.py ${PROJECT_SOURCE_DIR})
+  set_tests_properties("docs: README quick start and links" PROPERTIES LABELS unit)
+endif()
+
+# The set-up script checks capabilities and never removes a package (tests/setup).
+add_test(NAME "setup: install-deps checks capabilities, never removes"
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/setup/check_install_deps.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties("setup: install-deps checks capabilities, never removes" PROPERTIES LABELS unit)
 
 add_subdirectory(compile_fail)
 add_subdirectory(package)

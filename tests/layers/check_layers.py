@@ -13,7 +13,9 @@
 
 Headers within one layer may include each other. The one exception is named below: the
 forwarding header core/simulation.hpp, kept so that programs written against earlier versions
-keep compiling. Run: check_layers.py <include dir>; exits 1 listing every upward include.
+keep compiling. Also checked: the umbrella header granule.hpp includes every header except the
+forwarders (headers whose only include is another granule header and that declare nothing).
+Run: check_layers.py <include dir>; exits 1 listing every upward include and missing header.
 """
 import pathlib
 import re
@@ -57,8 +59,34 @@ def main():
         raise SystemExit(f"check_layers: no headers under {root}")
     for b in bad:
         print("upward include:", b)
-    print(f"check_layers: {len(headers)} headers, {len(bad)} upward includes")
-    return 1 if bad else 0
+    missing = umbrella_missing(root, headers, include)
+    for m in missing:
+        print("not in granule.hpp:", m)
+    print(f"check_layers: {len(headers)} headers, {len(bad)} upward includes, "
+          f"{len(missing)} missing from the umbrella header")
+    return 1 if bad or missing else 0
+
+
+def is_forwarder(text, include):
+    """Only comments, #pragma once and one granule include: an earlier path kept working."""
+    code = [l for l in text.splitlines() if l.strip() and not l.strip().startswith("//")]
+    return len(code) == 2 and code[0].strip() == "#pragma once" and len(include.findall(code[1])) == 1
+
+
+def umbrella_missing(root, headers, include):
+    umbrella = root / "granule.hpp"
+    listed = set(include.findall(umbrella.read_text()))
+    missing = []
+    for h in headers:
+        rel = h.relative_to(root).as_posix()
+        if rel == "granule.hpp" or rel.endswith(".in") or rel in listed:
+            continue
+        if rel == "version.hpp" and "version.hpp" in listed:
+            continue
+        if is_forwarder(h.read_text(), include):
+            continue
+        missing.append(rel)
+    return missing
 
 
 if __name__ == "__main__":

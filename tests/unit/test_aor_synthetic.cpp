@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // Angle of repose (analysis/angle_of_repose.hpp) on synthetic heaps of known angle: the method of
 // the hall-small reference case, examples/hall_flow/README.md must return the cone angle to 0.5 deg (the acceptance
-// tolerance of issue 3), and min/max must bracket the sectors of an asymmetric heap.
+// tolerance asked of the method), and min/max must bracket the sectors of an asymmetric heap.
 #include <doctest/doctest.h>
 
 #include <cmath>
@@ -44,7 +44,7 @@ Heap make_heap(double height, double deg_a, double deg_b, std::uint64_t seed) {
 }  // namespace
 
 TEST_CASE("angle of repose of synthetic cones is recovered to 0.5 deg") {
-  // Reference: the cone angle the heap was built with. Tolerance 0.5 deg (issue 3). The method
+  // Reference: the cone angle the heap was built with. Tolerance 0.5 deg (what the method is asked to resolve). The method
   // fits bin-centre radius against the highest top in each bin; the highest top sits at the bin's
   // inner edge for a cone, which shifts the line but not its slope.
   for (double deg : {15.0, 20.0, 25.8, 32.0, 40.0}) {

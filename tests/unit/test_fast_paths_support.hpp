@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: MIT
 #pragma once
 // Shared set-up of the fast-path tests: a seeded polydisperse cloud (the five size classes of
-// the reference powder, ratio 1:5.6, shares by number as in anchors/README.md) in a box with five
+// the reference powder, ratio 1:5.6, shares by number as in the LIGGGHTS settle-box reference
+// case, bench/README.md) in a box with five
 // plane walls, dense enough that most particles touch, run with the settle-box contact model.
 #include <granule/granule.hpp>
 

@@ -40,7 +40,7 @@ TEST_CASE("rayleigh_time equals the LIGGGHTS formula evaluated by hand") {
   // steel, r = 1 mm: G = 208e9 / 2.534 = 8.2084e10 Pa; t_R = 1.0645483993104224e-06 s
   CHECK(rayleigh_time(1e-3, {208e9, 0.267, 7980}) == doctest::Approx(1.0645483993104224e-06).epsilon(1e-12));
   // the hall-small reference material (E = 1e7) for the smallest class d = 0.36364 mm:
-  // t_R = 2.7915070703747127e-05 s; the anchor's dt = 5e-6 s is 0.18 of it (anchors/README.md)
+  // t_R = 2.7915070703747127e-05 s; that case's dt = 5e-6 s (LIGGGHTS input, examples/hall_flow) is 0.18 of it
   const Material ref{1e7, 0.267, 7980};
   CHECK(rayleigh_time(0.36364e-3 / 2, ref) == doctest::Approx(2.7915070703747127e-05).epsilon(1e-12));
   CHECK(5e-6 / rayleigh_time(0.36364e-3 / 2, ref) == doctest::Approx(0.179).epsilon(2e-3));

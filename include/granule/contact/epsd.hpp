@@ -20,6 +20,9 @@
 // LIGGGHTS). History: M_old, the spring torque [N m]; it starts at zero with each new contact.
 // In the set-up force pass the increment is applied and not stored (LIGGGHTS epsd2 with
 // shearupdate = 0; the pass discards what the laws write to their state).
+// With a ranged normal law (one that acts apart: Jkr, a cohesive user law) the spring is
+// released (M = 0) while the normal law's kt is 0, i.e. while the spheres are apart and not in
+// contact; LIGGGHTS' laws act only in contact, so this never changes a LIGGGHTS-identical run.
 #include <granule/core/contact_geometry.hpp>
 #include <granule/core/math.hpp>
 #include <granule/core/contact_results.hpp>
@@ -57,7 +60,8 @@ struct Epsd {
     const T mag2 = m.squaredNorm();
     const T cap = p.rolling * g.r_eff * abs(fn.total);
     const auto over = mag2 > cap * cap;  // then mag2 > 0
-    m *= select(over, cap * rsqrt(select(over, mag2, T(1.0))), T(1.0));
+    // released while a ranged normal law reports no contact (kt = 0: apart, not bonded)
+    m *= select(fn.kt > T(0.0), select(over, cap * rsqrt(select(over, mag2, T(1.0))), T(1.0)), T(0.0));
     return -m;
   }
 };

@@ -53,7 +53,10 @@ struct Mindlin {
     const Vec3T<T> spring = -fn.kt * s;
     // Branch-free in T: sliding scales spring and history by the same ratio, sticking adds damping.
     const auto sliding = f_shear2 > f_friction * f_friction;  // then f_shear2 > 0
-    const T ratio = select(sliding, f_friction * rsqrt(select(sliding, f_shear2, T(1.0))), T(1.0));
+    // (kt = 0: a ranged normal law reports the spheres apart and not in contact: the spring is
+    // released, so no displacement gathered while apart acts at the next touch)
+    const T ratio = select(fn.kt > T(0.0),
+                           select(sliding, f_friction * rsqrt(select(sliding, f_shear2, T(1.0))), T(1.0)), T(0.0));
     const T damping = select(sliding, T(0.0), fn.gamma_t);
     s *= ratio;  // sliding: s = -F_t / kt
     return {ratio * spring - damping * g.tangential_velocity};

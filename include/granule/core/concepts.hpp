@@ -53,6 +53,13 @@ concept RollingTorqueLaw =
       { law.torque(g, p, fn, h) } -> std::same_as<Vec3>;
     };
 
+/// A cohesion law: the cohesive normal force on body i along n [N] (negative: attraction), from
+/// the geometry alone (cohesion laws keep no state), added to the normal law's force.
+template <class L>
+concept CohesionForceLaw = requires(const L& law, const ContactGeometry<double>& g, const typename L::Params& p) {
+  { law.force(g, p) } -> std::same_as<double>;
+};
+
 template <class H>
 concept ContactHistory = std::semiregular<H>;
 
@@ -95,6 +102,11 @@ concept RollingLawFor =
       { law.torque(g, p, fn, h) } -> std::same_as<Vec3T<T>>;
     };
 
+template <class L, class T>
+concept CohesionLawFor = requires(const L& law, const ContactGeometry<T>& g, const typename L::Params& p) {
+  { law.force(g, p) } -> std::same_as<T>;
+};
+
 // ---- the law interfaces ------------------------------------------------------------------------
 /// A normal force law: Params from the material pair, force() from the geometry (and History).
 template <class L>
@@ -111,6 +123,12 @@ concept TangentialLaw = std::semiregular<L> && HasPairParams<L> &&
 template <class L>
 concept RollingLaw = std::semiregular<L> && HasPairParams<L> && ContactHistory<history_t<L>> &&
                      RollingTorqueLaw<L>;
+
+/// A cohesion law (Contact's fourth slot, as LIGGGHTS' `cohesion` model): a force along the
+/// normal added to the normal law's, without state. With `bool tangential_reduce` set, the
+/// tangential and rolling laws see it in F_n (LIGGGHTS' `tangential_reduce on`).
+template <class L>
+concept CohesionLaw = std::semiregular<L> && HasPairParams<L> && !has_history_v<L> && CohesionForceLaw<L>;
 
 /// A whole contact model: what Simulation calls per contact.
 template <class M>
@@ -183,6 +201,18 @@ constexpr bool check_rolling_law() {
                 "a RollingLaw needs `Vec3 torque(const ContactGeometry<double>&, const Params&, "
                 "const NormalForce<double>&, History&) const` (History = NoHistory when it keeps "
                 "none)");
+  return true;
+}
+
+template <class L>
+constexpr bool check_cohesion_law() {
+  static_assert(std::semiregular<L>, "a CohesionLaw must be default-constructible and copyable");
+  static_assert(HasPairParams<L>,
+                "a CohesionLaw needs `struct Params` and `Params make_params(const MaterialPair&) const`");
+  static_assert(!has_history_v<L>, "a CohesionLaw keeps no History (a law with state is a normal law)");
+  static_assert(CohesionForceLaw<L>,
+                "a CohesionLaw needs `double force(const ContactGeometry<double>&, const Params&) const` (the "
+                "cohesive force along n on body i, negative when attractive)");
   return true;
 }
 
@@ -269,6 +299,15 @@ struct contact_laws<C<N, T, R>> {
   using tangential = T;
   using rolling = R;
 };
+template <template <class, class, class, class> class C, class N, class T, class R, class K>
+  requires requires { typename C<N, T, R, K>::template State<double>; C<N, T, R, K>::template laws_for<double>; }
+struct contact_laws<C<N, T, R, K>> {
+  static constexpr bool is_contact = true;
+  using normal = N;
+  using tangential = T;
+  using rolling = R;
+  using cohesion = K;
+};
 /// A law without a History, or with one declared as `template <class T> struct State`.
 template <class L>
 constexpr bool history_is_template() {
@@ -304,6 +343,10 @@ std::string batched_model_reason() {
             "tangential", TangentialLawFor<typename C::tangential, simd::Batch>);
       if (r.empty())
         r = detail::law_reason<typename C::rolling>("rolling", RollingLawFor<typename C::rolling, simd::Batch>);
+      if constexpr (requires { typename C::cohesion; })
+        if (r.empty())
+          r = detail::law_reason<typename C::cohesion>("cohesion",
+                                                        CohesionLawFor<typename C::cohesion, simd::Batch>);
       if (r.empty()) r = "a law's State<T> holds members that are not numbers of T (T, Vec3T<T>)";
       return r;
     } else if constexpr (!ContactModelFor<M, simd::Batch>) {
@@ -425,15 +468,30 @@ concept ThreadedSearch = requires(S& s) { s.threads = 1; };
 /// neck): `double range(const Params&) const`, >= 0. The model's range (the largest of its
 /// laws') widens the narrow phase (contacts are the pairs with gap < range, their overlap
 /// negative), the near lists, the searches' cut-off (ReachAwareSearch) and the wall tests.
+/// A law whose range grows with the particle size (a JKR neck breaks at a separation that grows
+/// as R*^(1/3)) declares `double range(const Params&, double max_radius) const` instead: the
+/// largest gap at which it acts for spheres of radius <= max_radius (Simulation passes the
+/// largest radius present and takes the range again when particles are added).
 template <class L>
 concept RangedLaw = requires(const L& law, const typename L::Params& p) {
   { law.range(p) } -> std::convertible_to<double>;
+} || requires(const L& law, const typename L::Params& p, double max_radius) {
+  { law.range(p, max_radius) } -> std::convertible_to<double>;
 };
-/// A contact model with a range (Contact<N, T, R> has one when any of its laws has).
+/// A contact model with a range (Contact<N, T, R, C> has one when any of its laws has), in
+/// either form.
 template <class M>
-concept RangedContactModel = requires(const M& m, const typename M::Params& p) {
-  { m.range(p) } -> std::convertible_to<double>;
-};
+concept RangedContactModel = RangedLaw<M>;
+
+/// The range of a RangedLaw or RangedContactModel for spheres of radius <= max_radius [m].
+template <class L>
+  requires RangedLaw<L>
+double range_of(const L& law, const typename L::Params& p, double max_radius) {
+  if constexpr (requires { law.range(p, max_radius); })
+    return static_cast<double>(law.range(p, max_radius));
+  else
+    return static_cast<double>(law.range(p));
+}
 /// A search that finds the pairs up to a gap `reach` [m] beyond touch (`double reach`): Simulation
 /// sets it to the model's range. The stock searches have it: BruteForce and CellGrid build their
 /// list with it; VerletList rebuilds when a particle has moved (skin - reach)/2.

@@ -573,16 +573,19 @@ class Simulation {
   }
 
   /// The pair table from the materials, and the model's reach over it (RangedContactModel: the
-  /// largest range of any material pair's parameters), handed to the search.
+  /// largest range of any material pair's parameters, for the largest sphere present), handed
+  /// to the search. Runs at every set-up, so particles added later widen the reach.
   void build_params() {
     params_.build(st_.materials, model_);
     reach_ = 0.0;
     if constexpr (RangedContactModel<Model>) {
       const auto nm = static_cast<std::uint32_t>(st_.materials.size());
+      double r_max = 0.0;
+      for (std::size_t i = 0; i < st_.particles.size(); ++i) r_max = std::max(r_max, st_.particles.radius[i]);
       for (std::uint32_t a = 0; a < nm; ++a)
         for (std::uint32_t b = 0; b < nm; ++b) {
           if (!params_.has(a, b)) continue;
-          const double r = model_.range(params_(a, b));
+          const double r = range_of(model_, params_(a, b), r_max);
           if (!(std::isfinite(r) && r >= 0.0))
             throw ConfigError("the contact model's range for material pair (" + std::to_string(a) + ", " +
                               std::to_string(b) + ") is " + detail::to_text(r) + " m: it must be finite and >= 0");
