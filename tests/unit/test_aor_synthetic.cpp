@@ -15,7 +15,7 @@ namespace {
 struct Heap {
   std::vector<double> x, y, z, r;
 };
-// A heap of spheres (radii 0.18-1.0 mm, as the anchor's classes, d50 1 mm) whose top surface is
+// A heap of spheres (radii 0.18-1.0 mm, as the LIGGGHTS reference case's classes, d50 1 mm) whose top surface is
 // the cone z = H - rho tan(angle(phi)) above the plate at z = 0; spheres fill a 3 mm deep layer
 // under the surface, at random, dense enough that every 1 mm x 45 deg cell holds ~30 of them.
 Heap make_heap(double height, double deg_a, double deg_b, std::uint64_t seed) {
@@ -81,7 +81,7 @@ TEST_CASE("angle of repose rejects too few particles") {
 }
 
 TEST_CASE("a low flat mound with a sparse centre still gives its angle") {
-  // A 10 deg heap only 3 d50 high (as the anchor's mu 0.3 / mu_r 0.2 "flat mound"), with no
+  // A 10 deg heap only 3 d50 high (as the LIGGGHTS reference case's mu 0.3 / mu_r 0.2 "flat mound"), with no
   // sphere within 1 mm of the axis: the foot search must start where all sectors are filled, and
   // the angle must come out within 1 deg (the fit window holds ~10 bins of a shallow surface).
   Heap h = make_heap(3e-3, 10.0, 10.0, 11);

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// The anchor's STL funnel and plug (examples/hall_flow/data/geom/, from the LIGGGHTS 3.8 hall-small reference case) against the analytic
+// The LIGGGHTS reference case's STL funnel and plug (examples/hall_flow/data/geom/, from the LIGGGHTS 3.8 hall-small reference case) against the analytic
 // ConeFrustum + Cylinder + Disk of the same geometry (hall-small/README.md): same contacts
 // for sample spheres on the cone, the cylinder, the concave cone-cylinder junction, the orifice
 // rim and the plug.
@@ -16,7 +16,7 @@ using namespace granule;
 
 namespace {
 
-// the hall-small anchor's STL files, shipped with the Hall example (examples/hall_flow/data/geom)
+// the hall-small LIGGGHTS reference case's STL files, shipped with the Hall example (examples/hall_flow/data/geom)
 const std::string geom = std::string(GRANULE_TEST_DATA_DIR) + "/geom/";
 constexpr double R_orifice = 0.0045, R_top = 0.014, H_cone = 0.016454482671904337,
                  H_cyl = 0.008, R_plug = 0.0055;
@@ -61,7 +61,7 @@ void check_same(const Found& f, const Vec3& c) {
 
 }  // namespace
 
-TEST_CASE("anchor funnel.stl + plug.stl give the analytic cone/cylinder/disk contacts") {
+TEST_CASE("the reference funnel.stl + plug.stl give the analytic cone/cylinder/disk contacts") {
   REQUIRE(std::filesystem::exists(geom + "funnel.stl"));
   const std::vector<Mesh> meshes = {Mesh::from_stl(geom + "funnel.stl"), Mesh::from_stl(geom + "plug.stl")};
   // 3 patches: the outside, the inner cone and the inner cylinder (concave 30 deg junction)

@@ -141,10 +141,10 @@ TEST_CASE("bad STL files give an InputError naming the problem") {
   CHECK_THROWS_AS(read_stl(write_file("square.stl", two_facets), -1.0), InputError);
 }
 
-TEST_CASE("the anchor's funnel.stl and plug.stl read with their documented extent") {
+TEST_CASE("the LIGGGHTS reference case's funnel.stl and plug.stl read with their documented extent") {
   // the hall-small reference case (examples/hall_flow/README.md): cone from r 4.5 mm at z = 0 to r 14 mm at
   // z = 16.454 mm, then a cylinder to z = 24.454 mm; plug: disc of radius 5.5 mm at z = 0.
-  const std::string dir = std::string(GRANULE_TEST_DATA_DIR) + "/geom/";  // copies of the anchor's
+  const std::string dir = std::string(GRANULE_TEST_DATA_DIR) + "/geom/";  // copies of the LIGGGHTS reference case's
   REQUIRE(std::filesystem::exists(dir + "funnel.stl"));
   const TriangleSoup f = read_stl(dir + "funnel.stl");
   CHECK(f.triangles.size() == 1872);

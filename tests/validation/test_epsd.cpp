@@ -122,7 +122,7 @@ std::pair<double, double> heap_energy_per_particle() {
   using Model = Contact<Hertz, Mindlin, Rolling>;
   const double r = 5e-4;
   Simulation<Model, VelocityVerlet, VerletList<CellGrid>> sim({.dt = 5e-6, .gravity = {0, 0, -9.81}});
-  const MaterialId m = sim.add_material({1.0e7, 0.267, 7980});  // the anchor material
+  const MaterialId m = sim.add_material({1.0e7, 0.267, 7980});  // the reference material
   sim.set_pair(m, m, {.restitution = 0.3, .sliding = 0.5, .rolling = 0.5});
   sim.add_wall(Plane{{0, 0, 0}, {0, 0, 1}}, m);
   std::mt19937 rng(17);

@@ -1,10 +1,10 @@
 // SPDX-License-Identifier: MIT
-// A short Hall-funnel discharge through the anchor's STL funnel and plug
+// A short Hall-funnel discharge through the LIGGGHTS reference case's STL funnel and plug
 // (examples/hall_flow/data/geom/funnel.stl, plug.stl: the LIGGGHTS 3.8 hall-small reference case's) against the same discharge through
 // the analytic ConeFrustum + Cylinder + Disk of hall-small/README.md: the flow rates agree
-// within their run-to-run spread. Reduced case: a few hundred 1 mm spheres, the anchor's
+// within their run-to-run spread. Reduced case: a few hundred 1 mm spheres, the LIGGGHTS reference case's
 // material and contact model (Hertz limitForce on, Mindlin, CDT; mu 0.5, mu_r 0.5, e 0.3),
-// plug removed after settling with the wall histories reset (as LIGGGHTS does in the anchor).
+// plug removed after settling with the wall histories reset (as LIGGGHTS does in the LIGGGHTS reference case).
 // Acceptance (longer, more particles): GRANULE_FUNNEL_N=1500 GRANULE_FUNNEL_SEEDS=4
 //   build/tests/granule_validation -tc="*STL funnel*"
 #include <granule/granule.hpp>
@@ -23,7 +23,7 @@ using namespace granule;
 
 namespace {
 
-// the hall-small anchor's STL files, shipped with the Hall example (examples/hall_flow/data/geom)
+// the hall-small LIGGGHTS reference case's STL files, shipped with the Hall example (examples/hall_flow/data/geom)
 const std::string geom = std::string(GRANULE_TEST_DATA_DIR) + "/geom/";
 constexpr double R_orifice = 0.0045, R_top = 0.014, H_cone = 0.016454482671904337,
                  H_cyl = 0.008, R_plug = 0.0055, alpha = 30.0 * pi / 180.0;
@@ -33,7 +33,7 @@ int env_int(const char* name, int fallback) {
   return v ? std::atoi(v) : fallback;
 }
 
-/// Steady flow rate [kg/s] of one discharge: slope of the mass below z = -2 mm (the anchor's
+/// Steady flow rate [kg/s] of one discharge: slope of the mass below z = -2 mm (the LIGGGHTS reference case's
 /// counting plane) against time between 20 % and 80 % of the discharged mass.
 double discharge(bool stl, unsigned seed, int n_particles) {
   using Model = Contact<Hertz, Mindlin, Cdt>;

@@ -25,7 +25,7 @@ namespace {
 using Model = Contact<Hertz, Mindlin, Cdt>;
 using Sim = Simulation<Model, VelocityVerlet, BruteForce, MeshWalls>;
 
-// The anchor material (the LIGGGHTS 3.8 reference runs, bench/data/README.md): soft steel, e 0.3, mu 0.5.
+// The reference material (the LIGGGHTS 3.8 reference runs, bench/data/README.md): soft steel, e 0.3, mu 0.5.
 const Material steel{1.0e7, 0.267, 7980};
 constexpr double dt = 5e-6, r = 5e-4, grav = 9.81;
 

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 #pragma once
 // Angle of repose of a heap of spheres on a horizontal plate, by the method of the hall-small
-// anchor (the hall-small reference case, examples/hall_flow/README.md):
+// LIGGGHTS reference case (examples/hall_flow/README.md):
 //   heap axis = median (x, y) of the heap particles; polar grid of `sectors` equal angular
 //   sectors x radial bins of width `bin` around it; surface height of a cell = max(z + r) - z_plate
 //   over its particles; foot radius = centre of the first radial bin whose median cell height
@@ -27,8 +27,8 @@ namespace granule {
 
 struct ReposeOptions {
   int sectors = 8;            ///< angular sectors [-]
-  double bin = 1e-3;          ///< radial bin width [m] (the anchor: 1 d50)
-  double foot_height = 1e-3;  ///< height below which the heap has ended [m] (the anchor: 1 d50)
+  double bin = 1e-3;          ///< radial bin width [m] (the LIGGGHTS reference case: 1 d50)
+  double foot_height = 1e-3;  ///< height below which the heap has ended [m] (the LIGGGHTS reference case: 1 d50)
   double fit_lo = 0.2;        ///< fit window start, fraction of the foot radius [-]
   double fit_hi = 0.8;        ///< fit window end, fraction of the foot radius [-]
   double max_radius = 0.0;    ///< ignore particles farther from the axis [m] (0: no limit)

@@ -5,7 +5,7 @@
 // axis (as LIGGGHTS `fix massflow/mesh ... count once` with a planar disc mesh), and
 // the cumulative mass and count are sampled at a fixed interval. steady_rate() gives the mean
 // rate over the steady part of a record: the least-squares slope of cumulative mass against time
-// over the samples between two fractions of the final mass (the hall-small anchor uses 0.2-0.8).
+// over the samples between two fractions of the final mass (the hall-small LIGGGHTS reference case uses 0.2-0.8).
 #include <cmath>
 #include <cstdint>
 #include <granule/core/particles.hpp>
@@ -131,7 +131,7 @@ struct SteadyFlow {
 };
 
 /// Least-squares slope of cumulative mass against time over the samples whose mass lies in
-/// [lo, hi] x the final mass (hall-small anchor rule: lo = 0.2, hi = 0.8).
+/// [lo, hi] x the final mass (the hall-small LIGGGHTS reference case's rule: lo = 0.2, hi = 0.8).
 inline SteadyFlow steady_rate(std::span<const FlowSample> rec, double lo = 0.2, double hi = 0.8) {
   SteadyFlow s;
   if (rec.empty()) return s;

@@ -48,7 +48,7 @@
 // constant velocities); WallContact::velocity = v + w x (point - centre). Call advance once per
 // step (for instance in the run() observer) with the simulation's dt.
 //
-// Entry point for a Hall funnel from the anchor files (STL in metres):
+// Entry point for a Hall funnel from the LIGGGHTS reference case's files (STL in metres):
 //   Mesh funnel = Mesh::from_stl("geom/funnel.stl");          // or from_stl(path, 1e-3) for mm
 //   WallId w = sim.add_wall(funnel, steel);                    // Simulation<..., MeshWalls>
 #include <granule/core/error.hpp>
