@@ -15,6 +15,18 @@ target_compile_options(granule_test_main PUBLIC -UNDEBUG)
 # reference inputs kept in the repository (the hall-small anchor's cloud and STL files)
 target_compile_definitions(granule_test_main PUBLIC
   GRANULE_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/examples/hall_flow/data")
+# LIGGGHTS files (test_liggghts_io): the settle-box LIGGGHTS 3.8 dumps and data file
+# (bench/data/settle-box.tar.xz, unpacked here at configure time) and the LIGGGHTS round-trip
+# fixtures (tests/data/liggghts/README.md)
+set(_settle_box_test_dir "${CMAKE_CURRENT_BINARY_DIR}/settle-box")
+if(NOT EXISTS "${_settle_box_test_dir}/box50000_settled.txt")
+  file(ARCHIVE_EXTRACT INPUT "${PROJECT_SOURCE_DIR}/bench/data/settle-box.tar.xz"
+       DESTINATION "${_settle_box_test_dir}"
+       PATTERNS box10000_settled.txt box50000_settled.txt box10000.data)
+endif()
+target_compile_definitions(granule_test_main PUBLIC
+  GRANULE_SETTLE_BOX_DIR="${_settle_box_test_dir}"
+  GRANULE_LIGGGHTS_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data/liggghts")
 
 # GRANULE_UNITY_TESTS: a target's files compiled in batches, one translation unit each, sized
 # so that a target is an even number of batches (two compile jobs on a 2-core CI). Each test file
@@ -28,7 +40,7 @@ function(granule_test_batches target files_per_batch)
   endif()
 endfunction()
 
-set(_batch_unit 4)        # 24 files: 6 batches
+set(_batch_unit 4)        # 25 files: 7 batches (the last of one file)
 set(_batch_validation 5)  # 10 files: 2
 set(_batch_extension 3)   # 5 files: 2
 foreach(suite unit validation extension)

@@ -44,4 +44,5 @@
 
 #include <granule/analysis/energy.hpp>
 
+#include <granule/io/liggghts.hpp>
 #include <granule/io/stl.hpp>

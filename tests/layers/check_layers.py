@@ -8,7 +8,7 @@
     3  policies     geometry/ (walls), neighbour/, integrate/, and the batched kernels'
                     machinery: simd/pair_kernel, simd/narrow_phase
     4  host         sim/ (Simulation and its engines)
-    5  tools        io/ (checkpoint, VTK, CSV), analysis/
+    5  tools        io/ (checkpoint, VTK, CSV, LIGGGHTS files), analysis/
     6  umbrella     granule.hpp, version.hpp
 
 Headers within one layer may include each other. The one exception is named below: the
