@@ -6,10 +6,10 @@
 // 50 000 bed 2 x 2 in x and y, mirrored (a 40 mm box). Without the anchor folder (CI) a seeded
 // random cloud of the same PSD stands in (labelled "synthetic").
 #include <granule/granule.hpp>
+#include <granule/io/liggghts.hpp>
 
 #include <fstream>
 #include <random>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -27,31 +27,18 @@ struct Dump {
   std::vector<Atom> atoms;
 };
 
-/// Reads a LIGGGHTS text dump (ITEM: BOX BOUNDS, ITEM: ATOMS id x y z vx vy vz radius).
+/// The last snapshot of a LIGGGHTS `dump custom` text file (io/liggghts.hpp: columns by name;
+/// id, x y z and radius required, vx vy vz when present). Throws granule::InputError naming the
+/// file and line when it cannot be read.
 inline Dump read_dump(const std::string& path) {
-  std::ifstream in(path);
+  const io::liggghts::Snapshot s = io::liggghts::read_dump(path);
   Dump d;
-  std::string line;
-  bool atoms = false;
-  while (std::getline(in, line)) {
-    if (line.rfind("ITEM: BOX BOUNDS", 0) == 0) {
-      for (int k = 0; k < 3; ++k) {
-        std::getline(in, line);
-        std::istringstream s(line);
-        s >> d.lo[k] >> d.hi[k];
-      }
-      continue;
-    }
-    if (line.rfind("ITEM:", 0) == 0) {
-      atoms = line.rfind("ITEM: ATOMS", 0) == 0;
-      continue;
-    }
-    if (!atoms || line.empty()) continue;
-    std::istringstream s(line);
-    long id = 0;
-    Atom a{};
-    if (s >> id >> a.x >> a.y >> a.z >> a.vx >> a.vy >> a.vz >> a.r) d.atoms.push_back(a);
-  }
+  const Vec3 lo = s.box.bound_lo(), hi = s.box.bound_hi();
+  for (int k = 0; k < 3; ++k) d.lo[k] = lo[k], d.hi[k] = hi[k];
+  d.atoms.reserve(s.atoms.size());
+  for (const io::liggghts::Atom& a : s.atoms)
+    d.atoms.push_back({a.position.x(), a.position.y(), a.position.z(), a.velocity.x(),
+                       a.velocity.y(), a.velocity.z(), a.radius});
   return d;
 }
 
@@ -112,9 +99,9 @@ inline void tile_mirrored(Dump& d) {
 inline Dump bed(std::size_t n, bool& synthetic) {
   const std::string dir = GRANULE_ANCHOR_DIR;
   const std::string file = dir + (n <= 10000 ? "/box10000_settled.txt" : "/box50000_settled.txt");
-  Dump d = read_dump(file);
-  synthetic = d.atoms.empty();
+  synthetic = !std::ifstream(file).good();
   if (synthetic) return synthetic_bed(n);
+  Dump d = read_dump(file);
   if (n > 50000) tile_mirrored(d);
   return d;
 }

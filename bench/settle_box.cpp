@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // settle_box: the LIGGGHTS settle-box speed reference (LIGGGHTS 3.8 reference run, bench/data/README.md) as a plain
-// program. Reads the settled bed's LIGGGHTS text dump (header, then `id x y z vx vy vz radius`),
+// program. Reads the settled bed's LIGGGHTS text dump (dump custom, columns by name: id x y z vx vy vz radius),
 // starts from those positions and velocities (zero spin, no contact history), puts the five
 // plane walls of the box (x = 0, x = L, y = 0, y = L, z = 0), runs M steps of the anchor's model
 // (Hertz limitForce on + Mindlin + CDT, tangential damping on; E 1e7 Pa, nu 0.267, rho 7980,
@@ -32,9 +32,9 @@ namespace {
 using granule::bench::Atom;
 using granule::bench::Dump;
 
-/// The dump reader shared with the benchmarks, plus the errors a command-line tool owes its user.
+/// The dump reader shared with the benchmarks (the library's, io/liggghts.hpp: it names the file
+/// and line of what it cannot read), plus refusing an empty bed.
 Dump read_dump(const std::string& path) {
-  if (!std::ifstream(path)) throw std::runtime_error("cannot open " + path);
   Dump d = granule::bench::read_dump(path);
   if (d.atoms.empty()) throw std::runtime_error("no atoms in " + path);
   return d;
@@ -100,7 +100,13 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "settle_box: --data FILE is required\n");
     return 2;
   }
-  Dump d = read_dump(data);
+  Dump d;
+  try {
+    d = read_dump(data);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "settle_box: %s\n", e.what());
+    return 1;
+  }
   if (tile) granule::bench::tile_mirrored(d);  // bench_step's 200k bed from the 50k dump
 
   using Model = Contact<Hertz, Mindlin, Cdt>;
