@@ -80,5 +80,6 @@
 #include <granule/analysis/mass_flow.hpp>
 #include <granule/io/checkpoint.hpp>
 #include <granule/io/csv.hpp>
+#include <granule/io/liggghts.hpp>
 #include <granule/io/output_file.hpp>
 #include <granule/io/vtk.hpp>
