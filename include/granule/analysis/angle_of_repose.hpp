@@ -8,7 +8,8 @@
 //   (median over the sectors, empty cells as 0) is below `foot_height`, searched from the first
 //   bin where every sector holds particles; per sector a least-squares straight line of
 //   height against bin-centre radius over the bins with centres in [fit_lo, fit_hi] x foot radius;
-//   angle = atan(-slope). min / mean / max over the sectors with a valid fit.
+//   angle = atan(-slope). min / mean / max over the sectors with a valid fit; each sector's r^2
+//   (sector_r2) tells how straight its profile is, and `reason` says why there is no angle.
 // A grid of more than ReposeOptions::max_cells cells (a bin far narrower than the heap) is
 // refused with InputError before anything is allocated.
 // Using only the middle of the slope avoids the rounded top and the foot, where the heap is not
@@ -18,6 +19,7 @@
 #include <granule/analysis/mass_flow.hpp>
 #include <granule/core/error.hpp>
 #include <granule/core/types.hpp>
+#include <cstdio>
 #include <limits>
 #include <span>
 #include <string>
@@ -42,7 +44,9 @@ struct ReposeResult {
   double axis_x = 0.0, axis_y = 0.0;                    ///< heap axis [m]
   double height = 0.0;                                  ///< top of the heap above the plate [m]
   std::vector<double> sector_deg;                       ///< per sector (NaN: no fit)
+  std::vector<double> sector_r2;  ///< per sector: r^2 of its line fit (NaN: no fit)
   std::size_t particles = 0;                            ///< particles used
+  std::string reason;  ///< why there is no angle (valid false), or which sectors had no fit
 };
 
 namespace detail {
@@ -63,7 +67,14 @@ inline ReposeResult angle_of_repose(std::span<const double> x, std::span<const d
                                     double z_plate, const ReposeOptions& o = {}) {
   ReposeResult res;
   const std::size_t n = x.size();
-  if (n < 10 || o.sectors < 1 || !(o.bin > 0)) return res;
+  if (n < 10) {
+    res.reason = "only " + std::to_string(n) + " particles in the heap (at least 10 needed)";
+    return res;
+  }
+  if (o.sectors < 1 || !(o.bin > 0)) {
+    res.reason = "no sectors or no positive bin width";
+    return res;
+  }
   res.axis_x = detail::median_of({x.begin(), x.end()});
   res.axis_y = detail::median_of({y.begin(), y.end()});
   double rmax = 0.0;
@@ -120,6 +131,12 @@ inline ReposeResult angle_of_repose(std::span<const double> x, std::span<const d
   res.foot_radius = foot;
   double sum = 0.0;
   int good = 0;
+  int window_bins = 0;  // bin centres inside the fit window
+  for (int b = 0; b < nbins; ++b) {
+    const double rc = (b + 0.5) * o.bin;
+    window_bins += rc >= o.fit_lo * foot && rc <= o.fit_hi * foot;
+  }
+  std::string no_fit;  // sectors without a fit
   res.min_deg = std::numeric_limits<double>::infinity();
   res.max_deg = -std::numeric_limits<double>::infinity();
   for (int s = 0; s < ns; ++s) {
@@ -130,21 +147,41 @@ inline ReposeResult angle_of_repose(std::span<const double> x, std::span<const d
       if (rc >= o.fit_lo * foot && rc <= o.fit_hi * foot && !std::isnan(c))
         rr.push_back(rc), hh.push_back(c);
     }
-    double deg = nan;
+    double deg = nan, r2 = nan;
     if (rr.size() >= 2) {
       const LineFit f = fit_line(rr, hh);
       deg = std::atan(-f.slope) * 180.0 / pi;
+      r2 = f.r2;
       sum += deg;
       ++good;
       res.min_deg = std::min(res.min_deg, deg);
       res.max_deg = std::max(res.max_deg, deg);
+    } else {
+      no_fit += (no_fit.empty() ? "" : ", ") + std::to_string(s);
     }
     res.sector_deg.push_back(deg);
+    res.sector_r2.push_back(r2);
   }
   if (good == 0) {
     res.min_deg = res.max_deg = 0.0;
+    char why[512];
+    if (window_bins < 2)
+      std::snprintf(why, sizeof why,
+                    "no slope to fit: the median surface height is below the foot height %.3g m "
+                    "from radial bin %d (of %d) on, so the foot radius is %.3g m and the fit "
+                    "window [%g, %g] x foot radius holds %d bin centre(s), at least 2 needed: the "
+                    "heap is lower than the foot height near its axis (a flat layer, or a ring "
+                    "around a low centre; highest top %.3g m)",
+                    o.foot_height, static_cast<int>(foot / o.bin) + 1, nbins, foot, o.fit_lo,
+                    o.fit_hi, window_bins, res.height);
+    else
+      std::snprintf(why, sizeof why,
+                    "no sector has 2 filled bins in the fit window [%g, %g] x foot radius %.3g m",
+                    o.fit_lo, o.fit_hi, foot);
+    res.reason = why;
     return res;
   }
+  if (!no_fit.empty()) res.reason = "sectors without a fit (fewer than 2 filled bins): " + no_fit;
   res.mean_deg = sum / good;
   res.valid = true;
   return res;
