@@ -10,7 +10,8 @@ endif()
 add_executable(hall_flow main.cpp)
 target_link_libraries(hall_flow PRIVATE granule::granule granule_project_options
                       nlohmann_json::nlohmann_json CLI11::CLI11)
-target_compile_definitions(hall_flow PRIVATE HALL_FLOW_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+target_compile_definitions(hall_flow PRIVATE HALL_FLOW_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
+                           HALL_FLOW_SCRIPTS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/scripts")
 granule_enable_warnings(hall_flow)
 
 if(GRANULE_BUILD_TESTS)
@@ -19,7 +20,8 @@ if(GRANULE_BUILD_TESTS)
     # the example's unit tests (tests/*.cpp): one doctest executable, one ctest entry per file
     # (doctest's --source-file filter); an entry that runs no test case fails
     add_executable(hall_flow_tests tests/main.cpp tests/test_case_file.cpp tests/test_psd.cpp
-                   tests/test_run_state.cpp tests/test_robustness.cpp)
+                   tests/test_run_state.cpp tests/test_robustness.cpp tests/test_eta.cpp
+                   tests/test_results.cpp)
     target_link_libraries(hall_flow_tests PRIVATE doctest::doctest granule::granule
                           nlohmann_json::nlohmann_json granule_project_options)
     target_compile_features(hall_flow_tests PRIVATE cxx_std_20)
@@ -27,7 +29,9 @@ if(GRANULE_BUILD_TESTS)
     foreach(_t "case_file|case file parsing and validation"
                "psd|size distribution: split log-normal, equal-volume classes, sampling"
                "run_state|run state: checkpoint serialisation round trip"
-               "robustness|hostile input: file limits, nesting depth, key ranges, failed analyses, checkpoint binding and state checks")
+               "robustness|hostile input: file limits, nesting depth, key ranges, failed analyses, checkpoint binding and state checks"
+               "eta|progress ETA: no estimate before the rate window fills, constant and changing rates"
+               "results|results: reasons of null values, warnings of unphysical angles and poor fits, the Hall value without a bulk density")
       string(REPLACE "|" ";" _t "${_t}")
       list(GET _t 0 _file)
       list(GET _t 1 _name)
@@ -63,6 +67,16 @@ if(GRANULE_BUILD_TESTS)
                    --set progress_every_s=0 --set vtk_every_s=0)
   set_tests_properties("hall_flow: rolling_model=epsd runs" PROPERTIES
                        PASS_REGULAR_EXPRESSION "rolling 0.5 \\(epsd\\)" TIMEOUT 600)
+  # the run's own plots: a failing plot reported without failing the run, a missing Python or
+  # matplotlib named with the commands to make them later, --no-plots, the real plots when
+  # /usr/bin/python3 has matplotlib
+  if(Python3_FOUND)
+    add_test(NAME "hall_flow: plots made, skipped or failed without failing the run"
+             COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_plots.py
+                     $<TARGET_FILE:hall_flow> ${CMAKE_CURRENT_BINARY_DIR}/plots_test)
+    set_tests_properties("hall_flow: plots made, skipped or failed without failing the run" PROPERTIES
+                         TIMEOUT 900)
+  endif()
   # checkpoint/restart: stopped twice, killed once, resumed: byte-identical end state
   add_test(NAME "hall_flow: stop, kill and resume give byte-identical outputs"
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_restart.sh

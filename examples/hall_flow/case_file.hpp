@@ -96,6 +96,7 @@ struct HallCase {
   double aor_bin_d50 = 1.0;
   double aor_foot_d50 = 1.0;
   double aor_fit_lo = 0.2, aor_fit_hi = 0.8;
+  double aor_r2_min = 0.5;  ///< a sector's slope fit with a lower r^2 is flagged in "warnings"
   // output
   double vtk_every_s = 0.02;
   std::string vtk_format = "binary";
@@ -235,6 +236,10 @@ inline const std::vector<KeyDef>& keys() {
        &H::aor_foot_d50},
       {"aor_fit_lo", "-", "slope fit from this fraction of the foot radius", &H::aor_fit_lo},
       {"aor_fit_hi", "-", "slope fit to this fraction of the foot radius", &H::aor_fit_hi},
+      {"aor_r2_min", "-",
+       "a sector whose slope fit has a lower r^2 is listed in the summary's warnings (the angle "
+       "is kept)",
+       &H::aor_r2_min},
       {"vtk_every_s", "s", "simulated time between ParaView snapshots (0: none)", &H::vtk_every_s},
       {"vtk_format", "-", "binary or ascii", &H::vtk_format},
       {"progress_every_s", "s", "wall-clock seconds between progress lines (0: quiet)",
@@ -490,6 +495,7 @@ inline std::optional<KeyRange> key_range(std::string_view name) {
       {"bulk_density_kg_m3", {0.0, 1e5}},   {"aor_sectors", {1, 360}},
       {"aor_bin_d50", {0.05, 100.0}},       {"aor_foot_d50", {0.0, 100.0}},
       {"aor_fit_lo", {0.0, 1.0}},           {"aor_fit_hi", {0.0, 1.0}},
+      {"aor_r2_min", {0.0, 1.0}},
       {"vtk_every_s", {0.0, 1000.0}},       {"progress_every_s", {0.0, 1e6}},
       {"cloud_overlap_max", {0.0, 1.0}},
   };
@@ -568,6 +574,7 @@ inline void validate(const HallCase& c) {
                       {"steady_hi", c.steady_hi},
                       {"aor_fit_lo", c.aor_fit_lo},
                       {"aor_fit_hi", c.aor_fit_hi},
+                      {"aor_r2_min", c.aor_r2_min},
                       {"psd_q_min", c.psd_q_min},
                       {"psd_q_max", c.psd_q_max}})
     fraction(k, v);

@@ -17,6 +17,7 @@
 #include <algorithm>
 #include <chrono>
 #include <functional>
+#include <optional>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -289,9 +290,15 @@ class HallRunT {
   // ---- checkpoint / restart ---------------------------------------------------------------
   /// Writes DIR's checkpoint: the whole simulation plus this run's RunState (run_state.hpp:
   /// serialize) and what the run is bound to (run_binding.hpp: inputs, arithmetic, threads),
-  /// atomically (granule::save_checkpoint).
-  void save_checkpoint(const std::string& path) {
-    std::vector<std::byte> user = state_bytes(st_);
+  /// atomically (granule::save_checkpoint). The saved state counts this segment's wall-clock
+  /// time (`segment_wall_s`, default: until now) and CPU time into the earlier segments' cost,
+  /// so a run resumed from it reports the cost of all its segments.
+  void save_checkpoint(const std::string& path, std::optional<double> segment_wall_s = {}) {
+    RunState saved = st_;
+    saved.wall_before_s += segment_wall_s ? *segment_wall_s : wall_seconds();
+    saved.cpu_before_s += cpu_seconds();
+    saved.segments_before += 1;
+    std::vector<std::byte> user = state_bytes(saved);
     append_binding(user, make_binding(case_));
     granule::save_checkpoint(path, sim_, user);
   }
@@ -306,6 +313,7 @@ class HallRunT {
     read_state(state, s);
     validate_state(s, sim_.steps(), sim_.time(), facts_.created);
     st_ = std::move(s);
+    progress_.resume_at(sim_.steps());
     // the collection file lists exactly the restored frames
     if (case_.vtk_every_s > 0) write_collection(out_, st_.pvd);
   }
@@ -321,13 +329,26 @@ class HallRunT {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0_).count();
   }
 
+  /// The cost so far: this segment's wall-clock time (`segment_wall_s`) and this process's CPU
+  /// time, plus those of the segments before it (stored in the checkpoint it resumed from).
+  RunCost cost(double segment_wall_s) const {
+    RunCost k;
+    k.wall_segment_s = segment_wall_s;
+    k.cpu_segment_s = cpu_seconds();
+    k.wall_s = st_.wall_before_s + k.wall_segment_s;
+    k.cpu_s = st_.cpu_before_s + k.cpu_segment_s;
+    k.segments = st_.segments_before + 1;
+    return k;
+  }
+
   /// The summary; an analysis that fails (the angle of repose throwing) leaves its results
   /// null and its message under analysis_errors, and every other result in place.
-  nlohmann::json summary(double wall_time) const {
-    const AnalysisOutcome aor = angle_of_repose();
-    return summary_json(case_, g_, st_, facts_, aor.result, sim_.time(), sim_.steps(), wall_time,
-                        aor.error);
+  nlohmann::json summary(const RunCost& cost) const {
+    return summary_json(case_, g_, st_, facts_, angle_of_repose(), sim_.time(), sim_.steps(),
+                        cost);
   }
+  /// A stop (--stop-at) at simulated time t, for the progress lines' ETA (0: none).
+  void set_pause_at(double t) { progress_.set_pause_at(t); }
 
   AnalysisOutcome angle_of_repose() const {
     const auto& ps = sim_.particles();
@@ -385,9 +406,11 @@ class HallRunT {
 
   void open_plug() {
     st_.settle_ke_per_particle = ke_per_particle();
-    st_.solid_fraction =
+    const SolidFraction sf =
         measure_solid_fraction(sim_.particles(), g_, case_.d50_m * case_.particle_scale,
                                static_cast<std::uint64_t>(case_.seed) + 7);
+    st_.solid_fraction = sf.value;
+    st_.solid_fraction_reason = sf.reason;
     sim_.set_wall_enabled(plug_, false);
     sim_.reset_wall_histories();  // LIGGGHTS re-creates its wall fix here
     st_.counter.arm(sim_.particles());

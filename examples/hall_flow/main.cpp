@@ -18,10 +18,14 @@
 #include "case_file.hpp"
 #include "hall_run.hpp"
 #include "input_files.hpp"
+#include "plots.hpp"
 #include "run_binding.hpp"
 
 #ifndef HALL_FLOW_DATA_DIR
 #define HALL_FLOW_DATA_DIR "data"
+#endif
+#ifndef HALL_FLOW_SCRIPTS_DIR
+#define HALL_FLOW_SCRIPTS_DIR "scripts"
 #endif
 
 namespace {
@@ -46,12 +50,37 @@ std::string key_table() {
   return s;
 }
 
+/// The reason a null result of the summary has (its key in "reasons"), or "".
+std::string reason_of(const nlohmann::json& s, const char* key) {
+  if (!s.contains("reasons") || !s["reasons"].is_object() || !s["reasons"].contains(key) ||
+      !s["reasons"][key].is_string())
+    return "";
+  return s["reasons"][key].get<std::string>();
+}
+
+/// The warnings of a summary, one line each, below the result table (codes starting with
+/// `prefix` only, when given).
+void print_warnings(const nlohmann::json& s, const std::string& prefix = "") {
+  if (!s.contains("warnings") || !s["warnings"].is_array()) return;
+  for (const nlohmann::json& w : s["warnings"]) {
+    const std::string code = w.value("code", ""), msg = w.value("message", "");
+    if (code.rfind(prefix, 0) != 0) continue;
+    std::printf("  warning              %s\n", msg.c_str());
+  }
+}
+
 void print_table(const nlohmann::json& s) {
   auto num = [&](const nlohmann::json& v, const char* fmt) {
     if (v.is_null()) return std::string("n/a");
     char b[64];
     std::snprintf(b, sizeof b, fmt, v.get<double>());
     return std::string(b);
+  };
+  // a value, or "n/a (why)"
+  auto val = [&](const nlohmann::json& v, const char* fmt, const char* key) {
+    if (!v.is_null()) return num(v, fmt);
+    const std::string why = reason_of(s, key);
+    return why.empty() ? std::string("n/a") : "n/a (" + why + ")";
   };
   const auto& in = s["inputs"];
   std::printf("\n== virtual Hall flow meter: %s ==\n", in["preset"].get<std::string>().c_str());
@@ -69,31 +98,70 @@ void print_table(const nlohmann::json& s) {
       s["time_step"]["dt_s"].get<double>(), s["time_step"]["dt_over_rayleigh"].get<double>());
   std::printf("  friction             sliding %.3g, rolling %.3g (%s)\n", in["sliding"].get<double>(),
               in["rolling"].get<double>(), in["rolling_model"].get<std::string>().c_str());
-  std::printf("  plug removed at      %s s; funnel empty after %s s%s\n",
-              num(s["plug_open_s"], "%.4f").c_str(), num(s["flow_end_s"], "%.4f").c_str(),
+  std::printf("  plug removed at      %s\n", val(s["plug_open_s"], "%.4f s", "plug_open_s").c_str());
+  std::printf("  funnel empty after   %s%s\n", val(s["flow_end_s"], "%.4f s", "flow_end_s").c_str(),
               s["clogged"].get<bool>() ? " (CLOGGED)" : "");
-  std::printf("  steady mass flow     %s g/s (20-80 %% of the mass, r2 %.5f)\n",
-              num(s["mass_flow_rate_g_s"], "%.3f").c_str(), s["steady_flow"]["r2"].get<double>());
-  std::printf("  Beverloo             C = %.4f (k = %.2f, bulk density %.0f kg/m3)\n",
-              s["beverloo"]["C"].get<double>(), s["beverloo"]["k"].get<double>(),
-              s["beverloo"]["bulk_density_kg_m3"].get<double>());
-  std::printf("  Hall value           %s s/50 g (D = %.3g mm, d50 = %.3g um)\n",
-              num(s["hall_s_per_50g"], "%.2f").c_str(), in["hall_orifice_m"].get<double>() * 1e3,
-              in["d50_m"].get<double>() * 1e6);
-  std::printf("  angle of repose      %s deg (min %s, max %s; %lld sectors)\n",
-              num(s["aor_deg"]["mean"], "%.2f").c_str(), num(s["aor_deg"]["min"], "%.2f").c_str(),
-              num(s["aor_deg"]["max"], "%.2f").c_str(), in["aor_sectors"].get<long long>());
+  if (s["mass_flow_rate_g_s"].is_null())
+    std::printf("  steady mass flow     %s\n",
+                val(s["mass_flow_rate_g_s"], "", "mass_flow_rate_g_s").c_str());
+  else
+    std::printf("  steady mass flow     %.3f g/s (20-80 %% of the mass: %zu samples, r2 %.5f)\n",
+                s["mass_flow_rate_g_s"].get<double>(), s["steady_flow"]["samples"].get<std::size_t>(),
+                s["steady_flow"]["r2"].get<double>());
+  const auto& bev = s["beverloo"];
+  std::printf("  Beverloo             C = %s (k = %.2f, bulk density %s)\n",
+              num(bev["C"], "%.4f").c_str(), bev["k"].get<double>(),
+              num(bev["bulk_density_kg_m3"], "%.0f kg/m3").c_str());
+  if (bev["C"].is_null() && !reason_of(s, "beverloo.C").empty())
+    std::printf("                       C n/a: %s\n", reason_of(s, "beverloo.C").c_str());
+  char hall_unit[64];
+  std::snprintf(hall_unit, sizeof hall_unit, "%%.2f s/%g g", in["hall_mass_g"].get<double>());
+  std::printf("  Hall value           %s (D = %.3g mm, d50 = %.3g um)\n",
+              val(s["hall_s_per_50g"], hall_unit, "hall_s_per_50g").c_str(),
+              in["hall_orifice_m"].get<double>() * 1e3, in["d50_m"].get<double>() * 1e6);
+  if (s["aor_deg"]["mean"].is_null())
+    std::printf("  angle of repose      %s\n", val(s["aor_deg"]["mean"], "", "aor_deg").c_str());
+  else
+    std::printf("  angle of repose      %.2f deg (min %.2f, max %.2f; %lld sectors)\n",
+                s["aor_deg"]["mean"].get<double>(), s["aor_deg"]["min"].get<double>(),
+                s["aor_deg"]["max"].get<double>(), in["aor_sectors"].get<long long>());
+  const auto segments = s.value("wall_time_segments", 1ULL);
   std::printf(
       "  simulated            %.4f s in %llu steps; wall %.1f s, CPU %.1f s (%.3g us/particle-step "
-      "CPU)\n",
+      "CPU)%s\n",
       s["sim_time_s"].get<double>(), s["steps"].get<unsigned long long>(),
       s["wall_time_s"].get<double>(), s["cpu_time_s"].get<double>(),
-      s["cpu_us_per_particle_step"].get<double>());
+      s["cpu_us_per_particle_step"].get<double>(),
+      segments > 1 ? (" over " + std::to_string(segments) + " segments").c_str() : "");
   std::printf("  status               %s\n", s["status"].get<std::string>().c_str());
+  if (s.contains("warnings") && s["warnings"].empty())
+    std::printf("  warnings             none\n");
+  print_warnings(s);
+}
+
+/// Makes the run's plots (plots.hpp) into DIR, records the outcome in the summary and rewrites
+/// DIR/summary.json; prints a line for a missing Python or matplotlib and for each failed plot.
+/// Never throws for a plot: a write error of summary.json does (as for the other outputs).
+hall::PlotOutcome plot_run(const std::string& dir, nlohmann::json& summary,
+                           const std::string& skip_reason) {
+  const hall::PlotOutcome o = hall::make_plots(dir, summary, HALL_FLOW_SCRIPTS_DIR, skip_reason);
+  o.record(summary);
+  granule::io::write_file_atomically(dir + "/summary.json", summary.dump(2) + "\n");
+  for (const std::string& m : o.messages) std::fprintf(stderr, "%s\n", m.c_str());
+  return o;
+}
+
+/// The table's line of the plots made.
+void print_plots(const std::string& dir, const hall::PlotOutcome& o) {
+  if (o.made.empty()) return;
+  std::string files;
+  for (const auto& [name, file] : o.made.items())
+    files += (files.empty() ? "" : ", ") + file.get<std::string>();
+  std::printf("  plots                %s/{%s}\n", dir.c_str(), files.c_str());
 }
 
 /// --reanalyse DIR: the angle of repose of a finished run, with its own inputs plus --set.
-int reanalyse_heap(const std::string& dir, const std::vector<std::string>& sets) {
+int reanalyse_heap(const std::string& dir, const std::vector<std::string>& sets, bool no_plots) {
   try {
     if (!std::filesystem::exists(dir + "/summary.json"))
       throw hall::CaseError("--reanalyse", dir, "no summary.json in this directory");
@@ -127,12 +195,25 @@ int reanalyse_heap(const std::string& dir, const std::vector<std::string>& sets)
                     {"mean", nul(aor.mean_deg, aor.valid)},
                     {"max", nul(aor.max_deg, aor.valid)}};
     s["aor_detail"]["sectors_deg"] = aor.sector_deg;
+    s["aor_detail"]["sectors_r2"] = aor.sector_r2;
     s["aor_detail"]["foot_radius_m"] = aor.foot_radius;
     s["aor_detail"]["heap_height_m"] = aor.height;
     s["aor_detail"]["particles"] = aor.particles;
-    for (const char* k : {"aor_sectors", "aor_bin_d50", "aor_foot_d50", "aor_fit_lo", "aor_fit_hi"})
+    // the angle's reason and warnings replace the earlier ones (those of the run stay)
+    if (!s.contains("reasons") || !s["reasons"].is_object()) s["reasons"] = nlohmann::json::object();
+    s["reasons"].erase("aor_deg");
+    if (!aor.valid) s["reasons"]["aor_deg"] = hall::aor_reason(outcome);
+    nlohmann::json warnings = nlohmann::json::array();
+    if (s.contains("warnings") && s["warnings"].is_array())
+      for (const nlohmann::json& w : s["warnings"])
+        if (w.value("code", "").rfind("aor_", 0) != 0) warnings.push_back(w);
+    hall::add_aor_warnings(warnings, c, aor);
+    s["warnings"] = warnings;
+    for (const char* k :
+         {"aor_sectors", "aor_bin_d50", "aor_foot_d50", "aor_fit_lo", "aor_fit_hi", "aor_r2_min"})
       s["inputs"][k] = hall::get_key(c, *hall::find_key(k));
     granule::io::write_file_atomically(dir + "/summary.json", s.dump(2) + "\n");
+    const hall::PlotOutcome plots = plot_run(dir, s, no_plots ? "--no-plots" : "");
     if (!outcome.error.empty()) {
       std::fprintf(stderr, "hall_flow: failed: %s (summary.json lists it under analysis_errors)\n",
                    outcome.error.c_str());
@@ -142,7 +223,9 @@ int reanalyse_heap(const std::string& dir, const std::vector<std::string>& sets)
       std::printf("%s: angle of repose %.2f deg (min %.2f, max %.2f), foot radius %.4g m\n",
                   dir.c_str(), aor.mean_deg, aor.min_deg, aor.max_deg, aor.foot_radius);
     else
-      std::printf("%s: no angle of repose (too few particles or no slope)\n", dir.c_str());
+      std::printf("%s: no angle of repose: %s\n", dir.c_str(), hall::aor_reason(outcome).c_str());
+    print_warnings(s, "aor_");
+    print_plots(dir, plots);
     return 0;
   } catch (const hall::CaseError& e) {
     std::fprintf(stderr, "hall_flow: error: %s\n", e.what());
@@ -189,6 +272,11 @@ int main(int argc, char** argv) {
                "with --resume: continue although --threads differs from the thread count that "
                "wrote the checkpoint (the run then does not end bit for bit where an "
                "uninterrupted run ends)");
+  bool no_plots = false;
+  app.add_flag("--no-plots", no_plots,
+               "do not make the plots (DIR/flow.png, DIR/heap.png with scripts/plot_flow.py and "
+               "plot_heap.py, run by $GRANULE_PYTHON or /usr/bin/python3) at the end of the run "
+               "or of --reanalyse");
   app.footer(key_table());
   try {
     app.parse(argc, argv);
@@ -198,11 +286,12 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "hall_flow: error: %s (hall_flow --help)\n", e.what());
     return 2;
   }
-  if (!reanalyse.empty()) return reanalyse_heap(reanalyse, sets);
+  if (!reanalyse.empty()) return reanalyse_heap(reanalyse, sets, no_plots);
   if (!resume_dir.empty()) {
     if (out_opt->count() != 0 || !preset_name.empty() || !case_file.empty() || !sets.empty()) {
       std::fprintf(stderr, "hall_flow: error: --resume DIR takes its inputs from DIR/case.json; "
-                           "only --stop-at, --checkpoint-every and --threads may be given\n");
+                           "only --stop-at, --checkpoint-every, --threads, --accept-thread-change "
+                           "and --no-plots may be given\n");
       return 2;
     }
     out_dir = resume_dir;
@@ -299,6 +388,7 @@ int main(int argc, char** argv) {
         granule::io::write_file_atomically(out_dir + "/case.json", hall::to_json(c).dump(2) + "\n");
         run.start_outputs();
       }
+      run.set_pause_at(stop_at);
       const double dt = run.sim().dt();
       double next_ckpt = checkpoint_every > 0
                              ? (std::floor(run.sim().time() / checkpoint_every + 1e-9) + 1) * checkpoint_every
@@ -319,14 +409,26 @@ int main(int argc, char** argv) {
           next_ckpt += checkpoint_every;
         }
       }
-      if (!status.empty()) run.save_checkpoint(ckpt);
+      // this segment's wall time, once: the checkpoint and the summary count the same
       const double wall = run.wall_seconds();
-      auto summary = run.summary(wall);
+      if (!status.empty()) run.save_checkpoint(ckpt, wall);
+      auto summary = run.summary(run.cost(wall));
       if (!status.empty()) summary["status"] = status;
       summary["checkpoint"] = {{"file", status.empty() ? nlohmann::json(nullptr) : nlohmann::json(ckpt)},
                                {"every_s", checkpoint_every},
                                {"resumed", !resume_dir.empty()}};
+      // the plots read summary.json: made after it is written, then recorded in it
+      const std::string plot_skip =
+          no_plots                 ? "--no-plots"
+          : status == "stopped"    ? "the run is stopped (--stop-at): the plots are made when it ends"
+          : status == "interrupted" ? "the run was interrupted: the plots are made when it ends"
+                                    : "";
+      hall::PlotOutcome plots = hall::make_plots(
+          out_dir, summary, HALL_FLOW_SCRIPTS_DIR,
+          plot_skip.empty() ? "being made: summary.json is rewritten when they are done" : plot_skip);
+      plots.record(summary);
       run.write_outputs(summary);
+      if (plot_skip.empty()) plots = plot_run(out_dir, summary, plot_skip);
       if (status == "interrupted") {
         std::fprintf(stderr, "hall_flow: interrupted by signal %d at t = %.6g s; checkpoint %s "
                              "(continue with --resume %s)\n",
@@ -352,6 +454,7 @@ int main(int argc, char** argv) {
       print_table(summary);
       std::printf("  outputs              %s/{summary.json, flow.csv, final_particles.csv%s}\n",
                   out_dir.c_str(), c.vtk_every_s > 0 ? ", particles.pvd, funnel.vtp, plug.vtp" : "");
+      print_plots(out_dir, plots);
       return run.state().clogged ? 3 : 0;
     };
     if (c.rolling_model == "epsd") {

@@ -24,8 +24,10 @@
 
 #include "analysis.hpp"
 #include "case_file.hpp"
+#include "eta.hpp"
 #include "geometry.hpp"
 #include "psd.hpp"
+#include "results.hpp"
 #include "run_state.hpp"
 
 namespace hall {
@@ -40,26 +42,74 @@ inline double cpu_seconds() {
 
 // ---- summary.json, flow.csv, final_particles.csv -------------------------------------------
 
-/// The summary of a run at simulated time t_sim after `steps` steps: results, the rules they
-/// were measured with, cost, and the inputs.
+/// What a run cost: over all its segments (a run stopped and resumed is several) and in this one.
+struct RunCost {
+  double wall_s = 0.0;          ///< wall-clock time of all segments [s]
+  double wall_segment_s = 0.0;  ///< of this segment (this process) [s]
+  double cpu_s = 0.0;           ///< CPU time of all segments [s]
+  double cpu_segment_s = 0.0;   ///< of this process [s]
+  std::uint64_t segments = 1;   ///< segments so far, this one included
+};
+
+/// The reasons of null results (summary key -> why) and the warnings, for a run's state.
+inline void add_reasons(nlohmann::json& reasons, const FlowResults& r, const RunState& st,
+                        double t_sim) {
+  auto why = [&](const char* key, bool has_value, const std::string& reason) {
+    if (!has_value) reasons[key] = reason;
+  };
+  why("mass_flow_rate_g_s", r.q.has_value(), r.q_reason);
+  why("steady_flow.number_rate_per_s", r.number_rate.has_value(), r.q_reason);
+  why("hall_s_per_50g", r.hall.has_value(), r.hall_reason);
+  why("beverloo.mass_flow_rate_real_g_s", r.q_real.has_value(), r.hall_reason);
+  why("beverloo.C", r.C.has_value(), r.C_reason);
+  why("beverloo.bulk_density_kg_m3", r.rho_b.has_value(), r.rho_reason);
+  if (!r.solid_fraction)
+    reasons["beverloo.solid_fraction_settled"] =
+        st.plug_open_s < 0 ? "measured at the plug removal: " + plug_reason(st, t_sim)
+        : st.solid_fraction_reason.empty() ? std::string("not measured")
+                                           : st.solid_fraction_reason;
+  const std::string plug = plug_reason(st, t_sim);
+  why("plug_open_s", st.plug_open_s >= 0, plug);
+  why("phase_end_s.settle", st.plug_open_s >= 0, plug);
+  std::string discharge;
+  if (st.plug_open_s < 0)
+    discharge = plug;
+  else
+    discharge = format("the run ended or was stopped during the discharge, at t = %.4g s", t_sim);
+  why("phase_end_s.discharge", st.discharge_end_s >= 0, discharge);
+  if (st.empty_s < 0) {
+    const unsigned long long in = st.flow.empty() ? st.in_funnel_prev : st.flow.back().inside;
+    std::string e;
+    if (st.plug_open_s < 0)
+      e = plug;
+    else if (st.clogged)
+      e = format("the powder clogged: %llu particles stayed in the funnel", in);
+    else if (st.discharge_timeout)
+      e = format("discharge_max_s ended the discharge with %llu particles in the funnel", in);
+    else
+      e = format("the funnel still holds %llu particles: the run ended or was stopped during the "
+                 "discharge, at t = %.4g s",
+                 in, t_sim);
+    reasons["flow_end_s"] = e;
+  }
+}
+
+/// The summary of a run at simulated time t_sim after `steps` steps: results (each null one
+/// with its reason under "reasons"), warnings, the rules the results were measured with, cost,
+/// and the inputs.
 inline nlohmann::json summary_json(const HallCase& c, const Geometry& g, const RunState& st,
-                                   const SetupFacts& f, const granule::ReposeResult& aor,
-                                   double t_sim, std::uint64_t steps, double wall_time,
-                                   const std::string& aor_error = {}) {
+                                   const SetupFacts& f, const AnalysisOutcome& aor_outcome,
+                                   double t_sim, std::uint64_t steps, const RunCost& cost) {
   using nlohmann::json;
   json j;
-  const auto steady = granule::steady_rate(st.flow, c.steady_lo, c.steady_hi);
-  const double q = steady.rate;  // kg/s
+  const FlowResults r = flow_results(c, g, st, t_sim);
+  const granule::ReposeResult& aor = aor_outcome.result;
+  const auto& steady = r.steady;
   const double d50_sim = c.d50_m * c.particle_scale, D_sim = 2 * g.r_orifice;
-  const double rho_b =
-      c.bulk_density_kg_m3 > 0 ? c.bulk_density_kg_m3 : st.solid_fraction * c.density_kg_m3;
-  const double sg = std::sqrt(c.gravity_m_s2);
-  const double geo_sim = std::pow(D_sim - c.beverloo_k * d50_sim, 2.5);
-  const double geo_real = std::pow(c.hall_orifice_m - c.beverloo_k * c.d50_m, 2.5);
-  const double C = (q > 0 && rho_b > 0) ? q / (rho_b * sg * geo_sim) : 0.0;
-  const double q_real = C * rho_b * sg * geo_real;
-  const double hall = q_real > 0 ? c.hall_mass_g * 1e-3 / q_real : 0.0;
   auto nul = [](double v, bool ok) { return ok ? json(v) : json(nullptr); };
+  auto opt = [](const std::optional<double>& v, double scale = 1.0) {
+    return v ? json(*v * scale) : json(nullptr);
+  };
   j["particles"] = f.created;
   j["particles_lost"] = st.lost;
   json lost = json::array();
@@ -69,19 +119,31 @@ inline nlohmann::json summary_json(const HallCase& c, const Geometry& g, const R
                     {"position_m", {l.position.x(), l.position.y(), l.position.z()}},
                     {"radius_m", l.radius}});
   j["lost_particles"] = lost;  // every particle deleted for leaving the domain
-  j["mass_flow_rate_g_s"] = nul(q * 1e3, q > 0);
-  j["hall_s_per_50g"] = nul(hall, hall > 0);
+  j["mass_flow_rate_g_s"] = opt(r.q, 1e3);
+  j["hall_s_per_50g"] = opt(r.hall);
   j["aor_deg"] = {{"min", nul(aor.min_deg, aor.valid)},
                   {"mean", nul(aor.mean_deg, aor.valid)},
                   {"max", nul(aor.max_deg, aor.valid)}};
   // analyses that failed (their results above are null); the others' results stand
   j["analysis_errors"] = json::object();
-  if (!aor_error.empty()) j["analysis_errors"]["angle_of_repose"] = aor_error;
+  if (!aor_outcome.error.empty()) j["analysis_errors"]["angle_of_repose"] = aor_outcome.error;
+  // why each null result is null, and the warnings (results kept, status unchanged)
+  json reasons = json::object();
+  add_reasons(reasons, r, st, t_sim);
+  if (!aor.valid) reasons["aor_deg"] = aor_reason(aor_outcome);
+  j["reasons"] = reasons;
+  json warnings = json::array();
+  add_run_warnings(warnings, c, st, f, r);
+  add_aor_warnings(warnings, c, aor);
+  j["warnings"] = warnings;
   j["plug_open_s"] = nul(st.plug_open_s, st.plug_open_s >= 0);
   j["flow_end_s"] = nul(st.empty_s - st.plug_open_s, st.empty_s >= 0);
   j["sim_time_s"] = t_sim;
-  j["wall_time_s"] = wall_time;
-  j["cpu_time_s"] = cpu_seconds();
+  j["wall_time_s"] = cost.wall_s;
+  j["wall_time_this_segment_s"] = cost.wall_segment_s;
+  j["wall_time_segments"] = cost.segments;
+  j["cpu_time_s"] = cost.cpu_s;
+  j["cpu_time_this_segment_s"] = cost.cpu_segment_s;
   j["steps"] = steps;
   j["threads"] = f.threads_used;
   j["status"] = st.stopped_early ? "stopped_at_stop_at_s" : st.clogged ? "clogged" : "complete";
@@ -99,19 +161,19 @@ inline nlohmann::json summary_json(const HallCase& c, const Geometry& g, const R
                       {"t_end_s", steady.t_end},
                       {"samples", steady.samples},
                       {"r2", steady.r2},
-                      {"number_rate_per_s", number_rate(st.flow, c.steady_lo, c.steady_hi)}};
+                      {"number_rate_per_s", opt(r.number_rate)}};
   j["beverloo"] = {{"law",
                     "Q = C rho_b sqrt(g) (D - k d)^2.5, C fitted from the simulated Q, applied "
-                    "to the real funnel"},
-                   {"C", C},
+                    "to the real funnel (the Hall value needs neither C nor rho_b: they cancel)"},
+                   {"C", opt(r.C)},
                    {"k", c.beverloo_k},
                    {"D_sim_m", D_sim},
                    {"d_sim_m", d50_sim},
                    {"D_real_m", c.hall_orifice_m},
                    {"d_real_m", c.d50_m},
-                   {"bulk_density_kg_m3", rho_b},
-                   {"solid_fraction_settled", st.solid_fraction},
-                   {"mass_flow_rate_real_g_s", q_real * 1e3},
+                   {"bulk_density_kg_m3", opt(r.rho_b)},
+                   {"solid_fraction_settled", opt(r.solid_fraction)},
+                   {"mass_flow_rate_real_g_s", opt(r.q_real, 1e3)},
                    {"d", "d50 (volume-based)"}};
   j["aor_detail"] = {
       {"method",
@@ -119,6 +181,7 @@ inline nlohmann::json summary_json(const HallCase& c, const Geometry& g, const R
        "the plate; foot = first bin with median height < aor_foot_d50 d50; per-sector line fit "
        "over [aor_fit_lo, aor_fit_hi] x foot radius"},
       {"sectors_deg", aor.sector_deg},
+      {"sectors_r2", aor.sector_r2},
       {"foot_radius_m", aor.foot_radius},
       {"heap_height_m", aor.height},
       {"axis_xy_m", {aor.axis_x, aor.axis_y}},
@@ -164,13 +227,13 @@ inline nlohmann::json summary_json(const HallCase& c, const Geometry& g, const R
                             {"at_end", st.final_ke_per_particle}};
   j["cost_us_per_particle_step"] =
       f.created > 0 && steps > 0
-          ? wall_time * 1e6 / (static_cast<double>(f.created) * steps)
+          ? cost.wall_s * 1e6 / (static_cast<double>(f.created) * static_cast<double>(steps))
           : 0.0;
-  j["wall_seconds_per_simulated_second"] = t_sim > 0 ? wall_time / t_sim : 0.0;
-  j["cpu_seconds_per_simulated_second"] = t_sim > 0 ? cpu_seconds() / t_sim : 0.0;
+  j["wall_seconds_per_simulated_second"] = t_sim > 0 ? cost.wall_s / t_sim : 0.0;
+  j["cpu_seconds_per_simulated_second"] = t_sim > 0 ? cost.cpu_s / t_sim : 0.0;
   j["cpu_us_per_particle_step"] =
       f.created > 0 && steps > 0
-          ? cpu_seconds() * 1e6 / (static_cast<double>(f.created) * steps)
+          ? cost.cpu_s * 1e6 / (static_cast<double>(f.created) * static_cast<double>(steps))
           : 0.0;
   j["inputs"] = to_json(c);
   return j;
@@ -260,10 +323,20 @@ inline void write_collection(const std::string& out,
 // ---- progress --------------------------------------------------------------------------------
 
 /// Progress lines on stderr, one per progress_every_s of wall-clock time (and a final one), with
-/// a rough time left: the remaining simulated time guessed per phase, at the current step rate.
+/// the time left of the current phase (eta.hpp): "ETA --" until the phase's rate is known from
+/// RateWindow::kDefaultWindow progress intervals, then the estimate (discharge: particles in the
+/// funnel / count rate), the bound (settle, heap: up to their time limits; they usually end
+/// earlier, on the kinetic-energy criterion), or the time to a stop that comes first.
 class ProgressReport {
  public:
-  void start(std::chrono::steady_clock::time_point now) { last_ = now; }
+  void start(std::chrono::steady_clock::time_point now) {
+    last_ = t0_ = now;
+    rate_.reset();
+  }
+  /// A resumed run's step count (the first line's steps/s counts from there).
+  void resume_at(std::uint64_t steps) { last_steps_ = steps; }
+  /// A stop (--stop-at) the run pauses at [s of simulated time]; 0: none.
+  void set_pause_at(double t) { pause_at_ = t; }
   void print(bool final, const HallCase& c, const RunState& st, const SetupFacts& f,
              const Geometry& g, const granule::ParticleStore& ps, double t,
              std::uint64_t steps) {
@@ -273,41 +346,57 @@ class ProgressReport {
     const double steps_s = static_cast<double>(steps - last_steps_) / std::max(1e-9, since);
     last_ = now;
     last_steps_ = steps;
-    // ETA: remaining simulated time guessed per phase, at the current rate
-    double remaining = 0;
-    const double m_left = f.mass0 - st.counter.mass();
-    const double rate_guess = st.flow.size() > 20
-                                  ? (st.flow.back().mass - st.flow[st.flow.size() - 20].mass) /
-                                        (st.flow.back().time - st.flow[st.flow.size() - 20].time)
-                                  : 0.0;
-    switch (st.phase) {
-      case Phase::settle:
-        remaining = std::max(0.0, 0.2 - t) + 0.5 + 0.15;
-        break;
-      case Phase::discharge:
-        remaining = (rate_guess > 0 ? m_left / rate_guess : 0.3) + 0.15;
-        break;
-      case Phase::heap:
-        remaining = std::max(0.0, c.heap_max_s - (t - st.discharge_end_s)) * 0.5;
-        break;
-      default:
-        break;
+    if (st.phase != phase_) rate_.reset(), phase_ = st.phase;
+    rate_.add(t, std::chrono::duration<double>(now - t0_).count());
+    const std::uint64_t in_funnel = count_in_funnel(ps, g);
+    std::string eta = "(finished)";
+    if (!final) {
+      PhaseLeft left;
+      const double phase_t =
+          static_cast<double>(steps - std::min(steps, st.phase_start_step)) * f.dt;
+      switch (st.phase) {
+        case Phase::settle:
+          left.bound_s = c.settle_max_s - phase_t;
+          break;
+        case Phase::discharge: {
+          left.bound_s = c.discharge_max_s - phase_t;
+          left.awaits_estimate = true;
+          // particles in the funnel over the count rate of the last 20 flow samples, once the
+          // flow runs through all of them (not its start-up, which would predict far too long)
+          const std::size_t n = st.flow.size();
+          if (n > 20 && st.flow[n - 21].count > 0) {
+            const auto &a = st.flow[n - 21], &b = st.flow.back();
+            const double rate = static_cast<double>(b.count - a.count) / (b.time - a.time);
+            if (rate > 0) left.estimate_s = static_cast<double>(in_funnel) / rate;
+          }
+          break;
+        }
+        case Phase::heap:
+          left.bound_s = c.heap_max_s - phase_t;
+          break;
+        default:
+          break;
+      }
+      double stop = c.stop_at_s > 0 ? c.stop_at_s : 0.0;
+      if (pause_at_ > 0 && (stop == 0 || pause_at_ < stop)) stop = pause_at_;
+      if (stop > 0) left.to_stop_s = stop - t;
+      eta = eta_text(phase_eta(rate_.rate(), left));
     }
-    if (c.stop_at_s > 0) remaining = std::min(remaining, std::max(0.0, c.stop_at_s - t));
-    const double eta = remaining / f.dt / std::max(1.0, steps_s);
     std::fprintf(stderr,
                  "[%-9s] t = %.4f s  step %llu  %.0f steps/s  passed %llu/%zu  in funnel %llu  "
-                 "lost %llu  ETA ~%.0f s%s\n",
+                 "lost %llu  %s\n",
                  phase_name(st.phase), t, static_cast<unsigned long long>(steps), steps_s,
                  static_cast<unsigned long long>(st.counter.count()), f.created,
-                 static_cast<unsigned long long>(count_in_funnel(ps, g)),
-                 static_cast<unsigned long long>(st.lost), final ? 0.0 : eta,
-                 final ? "  (finished)" : "");
+                 static_cast<unsigned long long>(in_funnel),
+                 static_cast<unsigned long long>(st.lost), eta.c_str());
   }
 
  private:
-  std::chrono::steady_clock::time_point last_;
+  std::chrono::steady_clock::time_point last_, t0_;
   std::uint64_t last_steps_ = 0;
+  Phase phase_ = Phase::done;  // none yet: the first report starts the window
+  RateWindow rate_;
+  double pause_at_ = 0.0;
 };
 
 }  // namespace hall

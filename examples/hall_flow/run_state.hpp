@@ -56,11 +56,17 @@ struct RunState {
        stopped_early = false;
   double settle_ke_per_particle = 0.0, final_ke_per_particle = 0.0;
   double solid_fraction = 0.0;
+  std::string solid_fraction_reason;  ///< why solid_fraction was not measured (empty: it was)
   std::vector<granule::FlowSample> flow;
   granule::MassFlowCounter counter;
   std::uint64_t vtk_frames = 0;
   double next_vtk_s = 0.0;
   std::vector<granule::io::PvdCollection::Entry> pvd;
+  /// Cost of the segments before this one (a run stopped and resumed is several segments): wall
+  /// and CPU seconds up to the checkpoint this segment resumed from, and how many segments that
+  /// was. HallRunT::save_checkpoint adds the current segment's to the copy it saves.
+  double wall_before_s = 0.0, cpu_before_s = 0.0;
+  std::uint64_t segments_before = 0;
 };
 
 /// What setup() derives from the case and the particles; constant during a run.
@@ -110,9 +116,10 @@ void serialize(Ar& ar, S& s) {
   ar(s.discharge_end_s, s.empty_s, s.end_s, s.in_funnel_prev);
   ar(s.lost, s.lost_list);
   ar(s.clogged, s.settle_timeout, s.discharge_timeout, s.heap_timeout, s.stopped_early);
-  ar(s.settle_ke_per_particle, s.final_ke_per_particle, s.solid_fraction);
+  ar(s.settle_ke_per_particle, s.final_ke_per_particle, s.solid_fraction, s.solid_fraction_reason);
   ar(s.flow, s.counter);
   ar(s.vtk_frames, s.next_vtk_s, s.pvd);
+  ar(s.wall_before_s, s.cpu_before_s, s.segments_before);
 }
 
 namespace archive {
@@ -266,6 +273,9 @@ inline void validate_state(const RunState& s, std::uint64_t steps, double time,
   if (!std::isfinite(s.counter.mass()) || s.counter.mass() < 0 || s.counter.count() > created)
     bad("counting disc holds an impossible mass or count");
   if (s.vtk_frames != s.pvd.size()) bad("vtk_frames does not match the snapshot list");
+  for (double v : {s.wall_before_s, s.cpu_before_s})
+    if (!std::isfinite(v) || v < 0) bad("the cost of the earlier segments is negative or not finite");
+  if (s.solid_fraction_reason.size() > 4096) bad("solid_fraction_reason is too long");
   if (!std::isfinite(s.next_vtk_s)) bad("next_vtk_s is not finite");
   for (const auto& e : s.pvd) {
     bool ok = !e.file.empty() && e.file.size() < 256 && e.file.find("..") == std::string::npos &&

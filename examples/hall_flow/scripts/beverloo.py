@@ -56,7 +56,11 @@ def fit(out):
     a_ = sxy / sxx
     b_ = my - a_ * mx
     d = rows[0]["d_m"]
-    rho = sum(r["rho_b"] for r in rows) / n
+    known = [r["rho_b"] for r in rows if r["rho_b"]]  # null: not measured (summary.json's reasons say why)
+    if not known:
+        print("no run has a bulk density (summary.json: reasons.beverloo.bulk_density_kg_m3); set bulk_density_kg_m3")
+        return 1
+    rho = sum(known) / len(known)
     g = rows[0]["g"]
     k = -b_ / (a_ * d)
     C = a_ ** 2.5 / (rho * math.sqrt(g))

@@ -21,14 +21,14 @@ import subprocess
 import sys
 
 COLUMNS = ["sliding", "rolling", "mass_flow_rate_g_s", "hall_s_per_50g", "aor_min_deg", "aor_mean_deg",
-           "aor_max_deg", "flow_end_s", "particles", "status", "wall_time_s", "dir"]
+           "aor_max_deg", "flow_end_s", "particles", "status", "wall_time_s", "dir", "warnings"]
 
 
 def cell_dir(out, mu, mur):
     return os.path.join(out, "mu%.3g_mur%.3g" % (mu, mur))
 
 
-def run_cell(exe, preset, out, mu, mur, sets, fresh=False):
+def run_cell(exe, preset, out, mu, mur, sets, fresh=False, plots=True):
     d = cell_dir(out, mu, mur)
     summ = os.path.join(d, "summary.json")
     if fresh and os.path.exists(summ):
@@ -36,7 +36,7 @@ def run_cell(exe, preset, out, mu, mur, sets, fresh=False):
     if not os.path.exists(summ):
         # a cell is rerun from its start: --force discards a checkpoint an interrupted run left
         cmd = [exe, "--preset", preset, "--out", d, "--force", "--set", "sliding=%g" % mu, "--set", "rolling=%g" % mur,
-               "--set", "progress_every_s=0", "--set", "vtk_every_s=0"]
+               "--set", "progress_every_s=0", "--set", "vtk_every_s=0"] + ([] if plots else ["--no-plots"])
         for s in sets:
             cmd += ["--set", s]
         os.makedirs(d, exist_ok=True)
@@ -49,7 +49,8 @@ def run_cell(exe, preset, out, mu, mur, sets, fresh=False):
     return {"sliding": mu, "rolling": mur, "mass_flow_rate_g_s": s["mass_flow_rate_g_s"],
             "hall_s_per_50g": s["hall_s_per_50g"], "aor_min_deg": a["min"], "aor_mean_deg": a["mean"],
             "aor_max_deg": a["max"], "flow_end_s": s["flow_end_s"], "particles": s["particles"],
-            "status": s["status"], "wall_time_s": s["wall_time_s"], "dir": d}
+            "status": s["status"], "wall_time_s": s["wall_time_s"], "dir": d,
+            "warnings": len(s.get("warnings", []))}
 
 
 def read_csv(path):
@@ -149,7 +150,7 @@ def main():
     s.add_argument("--rolling", default="0.1,0.2,0.3,0.4,0.5")
     s.add_argument("--jobs", type=int, default=2, help="parallel hall_flow processes")
     s.add_argument("--set", action="append", default=[], help="extra key=value for every cell")
-    s.add_argument("--no-plot", action="store_true")
+    s.add_argument("--no-plot", action="store_true", help="no heat maps, and no plots of the cells (hall_flow --no-plots)")
     s.add_argument("--fresh", action="store_true", help="rerun cells that already have a summary.json")
     m = sub.add_parser("match")
     m.add_argument("csv")
@@ -169,13 +170,15 @@ def main():
         os.makedirs(a.out, exist_ok=True)
         rows = []
         with cf.ThreadPoolExecutor(max_workers=max(1, a.jobs)) as ex:  # each thread waits on a process
-            futs = [ex.submit(run_cell, a.exe, a.preset, a.out, mu, mur, a.set, a.fresh) for mu in mus for mur in murs]
+            futs = [ex.submit(run_cell, a.exe, a.preset, a.out, mu, mur, a.set, a.fresh, not a.no_plot)
+                    for mu in mus for mur in murs]
             for f in cf.as_completed(futs):
                 r = f.result()
                 rows.append(r)
-                print("mu %.3g mur %.3g: Q %s g/s, Hall %s s, AOR %s-%s deg [%s]" % (
+                print("mu %.3g mur %.3g: Q %s g/s, Hall %s s, AOR %s-%s deg [%s%s]" % (
                     r["sliding"], r["rolling"], r.get("mass_flow_rate_g_s"), r.get("hall_s_per_50g"),
-                    r.get("aor_min_deg"), r.get("aor_max_deg"), r.get("status")), flush=True)
+                    r.get("aor_min_deg"), r.get("aor_max_deg"), r.get("status"),
+                    ", %d warning(s) in summary.json" % r["warnings"] if r.get("warnings") else ""), flush=True)
         rows.sort(key=lambda r: (r["sliding"], r["rolling"]))
         path = os.path.join(a.out, "sweep.csv")
         with open(path, "w", newline="") as f:

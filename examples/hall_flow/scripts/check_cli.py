@@ -6,6 +6,7 @@ Usage: check_cli.py /path/to/hall_flow OUTDIR"""
 import fcntl
 import json
 import os
+import re
 import resource
 import shutil
 import signal
@@ -238,4 +239,26 @@ ok = (proc.returncode == 128 + signal.SIGTERM and time.time() - t0 < 10 and "pla
 print(("ok  " if ok else "BAD ") + "SIGTERM during the cloud generation -> status %d in %.1f s: %s" % (
     proc.returncode, time.time() - t0, err.strip()[-300:]))
 bad += not ok
+# the README's option table lists every option of --help, and its key table every key (with the
+# default and range --help prints)
+readme = open(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "README.md")).read()
+help_text = subprocess.run([exe, "--help"], capture_output=True, text=True, timeout=60).stdout
+options = set(re.findall(r"^\s+(?:-\w,)?(--[a-z][a-z-]*)", help_text.split("Keys for --set")[0], re.M))
+documented = set(re.findall(r"^\| `(?:-\w`, `)?(--[a-z][a-z-]*)[ `]", readme, re.M))
+check("the README's option table lists every option of --help (missing: %s; not in --help: %s)" % (
+    sorted(options - documented), sorted(documented - options)), options == documented and "--no-plots" in options)
+keys_help = {}
+for line in help_text.split("Keys for --set")[1].split("Presets:")[0].splitlines()[1:]:
+    m = re.match(r"^  (\S+)\s+\[[^\]]*\] .* \(default: (.*?)(?:; range (.*))?\)$", line)
+    if m:
+        keys_help[m.group(1)] = (m.group(2), m.group(3) or "-")
+key_section = readme.split("\n## Keys")[1].split("\n## Tests")[0]
+keys_readme = {}
+for m in re.finditer(r"^\| `([a-z0-9_]+)` \|[^|]*\|.*\| ([^|]*) \| ([^|]*) \|$", key_section, re.M):
+    keys_readme[m.group(1)] = (m.group(2), m.group(3))
+wrong = [k for k, (d, r) in keys_help.items()
+         if k not in keys_readme or keys_readme[k][1] != r or (k != "stl_dir" and keys_readme[k][0] != d)]
+check("the README's key table lists every key with the default and range of --help (differ: %s; not in "
+      "--help: %s)" % (wrong, sorted(set(keys_readme) - set(keys_help))),
+      len(keys_help) > 60 and not wrong and set(keys_readme) == set(keys_help))
 sys.exit(1 if bad else 0)

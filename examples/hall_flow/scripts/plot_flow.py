@@ -34,6 +34,9 @@ def main():
     series = []
     for k, d in enumerate(a.dirs):
         rows = list(csv.DictReader(open(os.path.join(d, "flow.csv"))))
+        if len(rows) < 2:
+            raise SystemExit("plot_flow.py: %s: flow.csv holds %d rows (the flow record starts at the plug removal)"
+                             % (d, len(rows)))
         s = json.load(open(os.path.join(d, "summary.json")))
         t = np.array([float(r["time_s"]) for r in rows]) - (s["plug_open_s"] or 0.0)
         m = np.array([float(r["mass_out_kg"]) for r in rows]) * 1e3

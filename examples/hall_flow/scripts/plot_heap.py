@@ -28,6 +28,8 @@ def main():
     z_exit = -inp["throat_length_m"] * inp["geometry_scale"]
     p = np.genfromtxt(os.path.join(a.dir, "final_particles.csv"), delimiter=",", names=True)
     keep = p["z"] <= z_exit - d50
+    if keep.sum() < 10:
+        raise SystemExit("plot_heap.py: %s: only %d particles below the funnel, no heap to plot" % (a.dir, keep.sum()))
     x, y, z, r = p["x"][keep], p["y"][keep], p["z"][keep], p["radius"][keep]
     cx, cy = np.median(x), np.median(y)
     rho = np.hypot(x - cx, y - cy)
@@ -53,21 +55,33 @@ def main():
     fig, ax = plt.subplots(figsize=(6, 4))
     for k in range(ns):
         m = (rc >= inp["aor_fit_lo"] * foot) & (rc <= inp["aor_fit_hi"] * foot) & ~np.isnan(h[:, k])
-        sl = np.polyfit(rc[m], h[m, k], 1)[0]
-        angles.append(np.degrees(np.arctan(-sl)))
-        ax.plot(rc * 1e3, h[:, k] * 1e3, ".-", lw=0.8, label="sector %d: %.1f deg" % (k, angles[-1]))
+        if m.sum() >= 2:  # as the C++ analysis: a sector needs 2 filled bins in the fit window
+            angles.append(np.degrees(np.arctan(-np.polyfit(rc[m], h[m, k], 1)[0])))
+            label = "sector %d: %.1f deg" % (k, angles[-1])
+        else:
+            label = "sector %d: no fit" % k
+        ax.plot(rc * 1e3, h[:, k] * 1e3, ".-", lw=0.8, label=label)
     ax.axvspan(inp["aor_fit_lo"] * foot * 1e3, inp["aor_fit_hi"] * foot * 1e3, color="0.9", label="fit window")
     ax.set_xlabel("distance from heap axis [mm]")
     ax.set_ylabel("surface height above plate [mm]")
-    ax.set_title("heap: AOR %.2f deg (%.2f-%.2f); C++ summary %.2f" % (
-        np.mean(angles), min(angles), max(angles), s["aor_deg"]["mean"] or float("nan")))
+    mean = s["aor_deg"]["mean"]
+    summary = "%.2f" % mean if mean is not None else "none"
+    if angles:
+        ax.set_title("heap: AOR %.2f deg (%.2f-%.2f); C++ summary %s" % (
+            np.mean(angles), min(angles), max(angles), summary))
+    else:
+        ax.set_title("heap: no sector could be fitted; C++ summary %s" % summary, fontsize=9)
     ax.legend(fontsize=6)
     ax.grid(alpha=0.3)
     fig.tight_layout()
     out = a.output or os.path.join(a.dir, "heap.png")
     fig.savefig(out, dpi=120)
-    print("independent re-measurement: AOR mean %.3f deg, min %.3f, max %.3f (summary.json: %s); wrote %s" % (
-        np.mean(angles), min(angles), max(angles), s["aor_deg"], out))
+    if angles:
+        print("independent re-measurement: AOR mean %.3f deg, min %.3f, max %.3f (summary.json: %s); wrote %s" % (
+            np.mean(angles), min(angles), max(angles), s["aor_deg"], out))
+    else:
+        print("independent re-measurement: no sector could be fitted (summary.json: %s); wrote %s" % (
+            s.get("reasons", {}).get("aor_deg", s["aor_deg"]), out))
 
 
 if __name__ == "__main__":

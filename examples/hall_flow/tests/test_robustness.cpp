@@ -12,6 +12,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -238,5 +239,11 @@ TEST_CASE("a run state the run could not have produced is refused") {
   CHECK_THROWS_AS(validate_state(t, 4000, 0.02, 100), granule::CheckpointError);
   t = RunState{};
   t.flow = {{0.5, 0.0, 0, 0}};  // a sample after the checkpoint's time
+  CHECK_THROWS_AS(validate_state(t, 4000, 0.02, 100), granule::CheckpointError);
+  t = RunState{};
+  t.wall_before_s = -3.0;  // the earlier segments' wall time
+  CHECK_THROWS_AS(validate_state(t, 4000, 0.02, 100), granule::CheckpointError);
+  t = RunState{};
+  t.cpu_before_s = std::numeric_limits<double>::infinity();
   CHECK_THROWS_AS(validate_state(t, 4000, 0.02, 100), granule::CheckpointError);
 }

@@ -63,6 +63,7 @@ RunState sample() {
   s.settle_ke_per_particle = 1.5e-12;
   s.final_ke_per_particle = 2.5e-14;
   s.solid_fraction = 0.583;
+  s.solid_fraction_reason = "the settled fill is too shallow";
   s.flow = {{0.16, 0.0, 0, 1000}, {0.161, 1.25e-5, 12, 988}, {0.162, 2.5e-5, 25, 975}};
   s.counter = granule::MassFlowCounter(-0.01, 0.0, 0.0, 0.005);
   s.counter.restore({0.012, -0.02, std::numeric_limits<double>::quiet_NaN(), 0.03}, {0, 1, 0, 1},
@@ -72,6 +73,9 @@ RunState sample() {
   s.pvd = {{0.0, "vtk/particles_00000.vtu", 0},
            {0.02, "vtk/particles_00001.vtu", 0},
            {0.04, "vtk/particles_00002.vtu", 1}};
+  s.wall_before_s = 123.25;
+  s.cpu_before_s = 98.5;
+  s.segments_before = 2;
   return s;
 }
 
@@ -106,6 +110,7 @@ void check_equal(const RunState& a, const RunState& b) {
   CHECK(same(b.settle_ke_per_particle, a.settle_ke_per_particle));
   CHECK(same(b.final_ke_per_particle, a.final_ke_per_particle));
   CHECK(same(b.solid_fraction, a.solid_fraction));
+  CHECK(b.solid_fraction_reason == a.solid_fraction_reason);
   REQUIRE(b.flow.size() == a.flow.size());
   for (std::size_t k = 0; k < a.flow.size(); ++k) {
     CAPTURE(k);
@@ -130,13 +135,16 @@ void check_equal(const RunState& a, const RunState& b) {
     CHECK(b.pvd[k].file == a.pvd[k].file);
     CHECK(b.pvd[k].part == a.pvd[k].part);
   }
+  CHECK(same(b.wall_before_s, a.wall_before_s));
+  CHECK(same(b.cpu_before_s, a.cpu_before_s));
+  CHECK(b.segments_before == a.segments_before);
 }
 
 }  // namespace
 
 TEST_CASE("RunState's fields are the ones serialize() and this test list") {
   // A field added to RunState must be added to serialize() (run_state.hpp) and to check_equal().
-  CHECK(field_count<RunState>() == 23);
+  CHECK(field_count<RunState>() == 27);
 }
 
 TEST_CASE("every field of RunState survives the checkpoint round trip") {
