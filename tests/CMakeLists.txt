@@ -28,7 +28,7 @@ function(granule_test_batches target files_per_batch)
   endif()
 endfunction()
 
-set(_batch_unit 4)        # 24 files: 6 batches
+set(_batch_unit 5)        # 27 files: 6 batches
 set(_batch_validation 5)  # 10 files: 2
 set(_batch_extension 3)   # 5 files: 2
 foreach(suite unit validation extension)

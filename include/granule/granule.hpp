@@ -44,4 +44,11 @@
 
 #include <granule/analysis/energy.hpp>
 
+#include <granule/insert/mesh_region.hpp>
+#include <granule/insert/pack.hpp>
+#include <granule/insert/random.hpp>
+#include <granule/insert/rate.hpp>
+#include <granule/insert/region.hpp>
+#include <granule/insert/size_distribution.hpp>
+
 #include <granule/io/stl.hpp>

@@ -8,7 +8,8 @@
     3  policies     geometry/ (walls), neighbour/, integrate/, and the batched kernels'
                     machinery: simd/pair_kernel, simd/narrow_phase
     4  host         sim/ (Simulation and its engines)
-    5  tools        io/ (checkpoint, VTK, CSV), analysis/
+    5  tools        io/ (checkpoint, VTK, CSV), analysis/, insert/ (size distributions,
+                    placement in regions, rate insertion into a Simulation)
     6  umbrella     granule.hpp, version.hpp
 
 Headers within one layer may include each other. The one exception is named below: the
@@ -25,7 +26,7 @@ RANKS = [  # (path prefix relative to include/granule, layer); the longest match
     ("contact/", 2), ("io/stl.hpp", 2),
     ("geometry/", 3), ("neighbour/", 3), ("integrate/", 3), ("simd/", 3),
     ("sim/", 4),
-    ("io/", 5), ("analysis/", 5),
+    ("io/", 5), ("analysis/", 5), ("insert/", 5),
     ("granule.hpp", 6), ("version.hpp", 0),
 ]
 ALLOWED = {("core/simulation.hpp", "sim/simulation.hpp")}  # the compatibility forwarder
