@@ -25,7 +25,7 @@ if(GRANULE_BUILD_TESTS)
     target_compile_features(hall_flow_tests PRIVATE cxx_std_20)
     granule_enable_warnings(hall_flow_tests)
     foreach(_t "case_file|case file parsing and validation"
-               "psd|size distribution: split log-normal, equal-volume classes, sampling"
+               "psd|size distribution and generated cloud: split log-normal, equal-volume classes, sampling, the default cloud bit for bit"
                "run_state|run state: checkpoint serialisation round trip"
                "robustness|hostile input: file limits, nesting depth, key ranges, failed analyses, checkpoint binding and state checks")
       string(REPLACE "|" ";" _t "${_t}")

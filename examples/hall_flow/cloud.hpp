@@ -1,26 +1,30 @@
 // SPDX-License-Identifier: MIT
 #pragma once
 // Particle clouds of the Hall example as lists of spheres: read from a cloud file (case key
-// cloud_file), generated from the size distribution (radii, then random sequential placement
-// inside the funnel), or read back from a run's final_particles.csv (--reanalyse).
+// cloud_file), generated from the size distribution (radii from granule/insert/size_distribution,
+// then random sequential placement inside the funnel with granule/insert/pack), or read back
+// from a run's final_particles.csv (--reanalyse).
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
 #include <fstream>
 #include <functional>
-#include <random>
+#include <granule/insert/pack.hpp>
+#include <granule/insert/size_distribution.hpp>
+#include <optional>
 #include <sstream>
 #include <string>
-#include <unordered_map>
+#include <utility>
 #include <vector>
 
 #include "case_file.hpp"
 #include "geometry.hpp"
 #include "input_files.hpp"
-#include "psd.hpp"
 
 namespace hall {
+
+using granule::insert::SizeClass;
 
 struct Sphere {
   double x, y, z, r;
@@ -47,27 +51,54 @@ inline std::vector<Sphere> read_cloud(const std::string& path) {
   return s;
 }
 
-/// Radii of the generated cloud from the PSD (simulated scale).
+/// The number CDF of the split log-normal between its volume quantiles q_lo and q_hi, tabulated
+/// in ln d (number density = volume density / d^3, trapezoid rule over `table` intervals), for
+/// continuous sampling (psd_classes = 0). The library's Truncated<SplitLogNormal> samples the
+/// same law exactly; this table (4000 intervals: quantiles within ~1e-7 of it) is kept so that
+/// the clouds of earlier versions are generated again bit for bit.
+inline granule::insert::TabulatedCdf number_table(const granule::insert::SplitLogNormal& psd, double q_lo,
+                                                  double q_hi, int table = 4000) {
+  const double a = std::log(psd.volume_quantile(q_lo)), b = std::log(psd.volume_quantile(q_hi));
+  std::vector<double> x(static_cast<std::size_t>(table) + 1), cdf(x.size(), 0.0);
+  for (int i = 0; i <= table; ++i) x[i] = a + (b - a) * i / table;
+  auto dens = [&](double v) { return psd.density_ln(std::exp(v)) * std::exp(-3 * v); };
+  for (int i = 1; i <= table; ++i)
+    cdf[i] = cdf[i - 1] + 0.5 * (dens(x[i - 1]) + dens(x[i])) * (x[i] - x[i - 1]);
+  for (auto& v : cdf) v /= cdf.back();
+  return granule::insert::TabulatedCdf::from_log_diameters(std::move(x), std::move(cdf),
+                                                           granule::insert::Basis::number);
+}
+
+/// Radii of the generated cloud from the PSD (simulated scale): the split log-normal volume
+/// distribution through D10/D50/D90 (granule::insert::SplitLogNormal). psd_classes = K > 0: K
+/// equal-volume classes, counts by largest remainder (with psd_as_number the classes' volume
+/// fractions are used as number fractions). K = 0: diameters drawn by number between the volume
+/// quantiles psd_q_min..psd_q_max (number_table), or with psd_as_number from the volume law read
+/// as a number law, between its quantiles psd_q_min..psd_q_max; the size engine is seeded with
+/// granule::insert::size_stream(seed).
 inline std::vector<double> generate_radii(const HallCase& c, std::vector<SizeClass>& classes) {
+  namespace ins = granule::insert;
   const double s = c.particle_scale;
-  const auto psd = SplitLogNormal::from_quantiles(c.d10_m * s, c.d50_m * s, c.d90_m * s);
+  const auto psd = ins::SplitLogNormal::from_quantiles(c.d10_m * s, c.d50_m * s, c.d90_m * s);
   std::vector<double> r;
   const auto n = static_cast<std::uint64_t>(c.particles);
   if (c.psd_classes > 0) {
-    classes = equal_volume_classes(psd, static_cast<int>(c.psd_classes));
+    classes = ins::equal_volume_classes(psd, static_cast<int>(c.psd_classes));
     if (c.psd_as_number)
       for (auto& k : classes) k.number_fraction = k.volume_fraction;
-    const auto cnt = class_counts(classes, n);
+    const auto cnt = ins::class_counts(classes, n);
     for (std::size_t k = 0; k < classes.size(); ++k)
       r.insert(r.end(), cnt[k], 0.5 * classes[k].diameter);
   } else {
-    std::mt19937_64 rng(static_cast<std::uint64_t>(c.seed) ^ 0x9e3779b97f4a7c15ull);
+    ins::Engine rng(ins::size_stream(static_cast<std::uint64_t>(c.seed)));
     if (c.psd_as_number) {
-      std::uniform_real_distribution<double> u(c.psd_q_min, c.psd_q_max);
-      for (std::uint64_t i = 0; i < n; ++i) r.push_back(0.5 * psd.volume_quantile(u(rng)));
+      const auto law = ins::Truncated<ins::SplitLogNormal>::by_number_quantiles(
+          ins::SplitLogNormal(psd.d50(), psd.sigma_lo(), psd.sigma_hi(), ins::Basis::number),
+          c.psd_q_min, c.psd_q_max);
+      for (std::uint64_t i = 0; i < n; ++i) r.push_back(0.5 * ins::sample_diameter(law, rng));
     } else {
-      ContinuousSampler smp(psd, c.psd_q_min, c.psd_q_max);
-      for (std::uint64_t i = 0; i < n; ++i) r.push_back(0.5 * smp(rng));
+      const auto table = number_table(psd, c.psd_q_min, c.psd_q_max);
+      for (std::uint64_t i = 0; i < n; ++i) r.push_back(0.5 * ins::sample_diameter(table, rng));
     }
   }
   return r;
@@ -79,26 +110,54 @@ inline std::vector<double> generate_radii(const HallCase& c, std::vector<SizeCla
 /// with N^2 (20k spheres 5.7 s, 100k 127 s). At 30 % a sphere takes a few.
 inline constexpr double kMaxFillFraction = 0.30;
 
-/// Random sequential placement without overlap inside the funnel, largest spheres first. The
+/// The funnel's fill region as an insertion region of granule::insert: heights
+/// [max(fill_lo + r, 1.01 r), fill_hi] (drawn uniformly), then a point drawn uniformly in the
+/// disc of radius inner_radius(z, r) / gap at that height (so that the sphere keeps a gap of
+/// (gap - 1) from the cone and the cylinder). Holds the geometry by reference: a region grown
+/// between attempts is seen by the next one.
+class FunnelFill {
+ public:
+  FunnelFill(const Geometry& g, double gap) : g_(&g), gap_(gap) {}
+  std::string name() const { return "funnel fill"; }
+  std::pair<granule::Vec3, granule::Vec3> bounds() const {
+    return {{-g_->r_top, -g_->r_top, std::max(g_->fill_lo, 0.0)}, {g_->r_top, g_->r_top, g_->fill_hi}};
+  }
+  /// The volume available to centres of spheres of radius r between the fill bounds (200 slices).
+  double centre_volume(double r) const {
+    const double zlo = std::max(g_->fill_lo, 0.0), dz = (g_->fill_hi - zlo) / 200.0;
+    double v = 0.0;
+    for (int k = 0; k < 200; ++k) {
+      const double rho = std::max(0.0, g_->inner_radius(zlo + (k + 0.5) * dz, r));
+      v += granule::pi * rho * rho * dz;
+    }
+    return v;
+  }
+  double volume() const { return centre_volume(0.0); }
+  std::optional<granule::Vec3> sample(double r, granule::insert::Engine& rng) const {
+    using granule::insert::uniform01;
+    const double zlo = std::max(g_->fill_lo + r, r * 1.01);
+    const double z = zlo + uniform01(rng) * std::max(0.0, g_->fill_hi - zlo);
+    const double rho_max = g_->inner_radius(z, r) / gap_;
+    if (!(rho_max > 0)) return std::nullopt;
+    const double rho = rho_max * std::sqrt(uniform01(rng)), phi = 2 * granule::pi * uniform01(rng);
+    return granule::Vec3(rho * std::cos(phi), rho * std::sin(phi), z);
+  }
+
+ private:
+  const Geometry* g_;
+  double gap_;
+};
+
+/// Random sequential placement without overlap inside the funnel, largest spheres first
+/// (granule::insert::pack into FunnelFill, 0.1 % gap between spheres and from the walls). The
 /// region [fill_lo, fill_hi] grows upwards (g.fill_hi, and the cylinder with it) first until the
-/// spheres fill at most kMaxFillFraction of it, then whenever 3000 attempts in a row fail.
-/// Neighbours are looked up in the 27 cells around the sphere in a hash grid of edge 2 r_max (the
-/// cost of an attempt does not grow with N). `tick(placed)` is called
+/// spheres fill at most kMaxFillFraction of the volume available to centres of the mean radius,
+/// then whenever 3000 attempts in a row fail (PackOptions::on_stall). `tick(placed)` is called
 /// every 1024 spheres (progress, signals: it may throw to stop). Returns the spheres.
 inline std::vector<Sphere> generate_cloud(std::vector<double> radii, Geometry& g, std::uint64_t seed,
                                           const std::function<void(std::size_t)>& tick = {}) {
   std::sort(radii.begin(), radii.end(), std::greater<>());
   const double rmax = radii.front();
-  const double h = 2 * rmax;
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<double> u(0.0, 1.0);
-  std::unordered_map<std::int64_t, std::vector<std::uint32_t>> grid;
-  auto key = [&](std::int64_t i, std::int64_t j, std::int64_t k) {
-    return ((i + 1048576) << 42) | ((j + 1048576) << 21) | (k + 1048576);
-  };
-  auto cell = [&](double v) { return static_cast<std::int64_t>(std::floor(v / h)); };
-  std::vector<Sphere> out;
-  out.reserve(radii.size());
   const double gap = 1.001;
   g.fill_hi = std::min(g.fill_hi, g.z_top - rmax);  // the region starts inside the funnel
   const auto grow = [&] {
@@ -110,53 +169,22 @@ inline std::vector<Sphere> generate_cloud(std::vector<double> radii, Geometry& g
       g.dom_zmax = g.z_top + margin;
     }
   };
-  // the region's volume available to sphere centres of the mean radius (200 slices)
   double volume = 0.0, rsum = 0.0;
   for (double r : radii) volume += 4.0 / 3.0 * granule::pi * r * r * r, rsum += r;
   const double rmean = rsum / static_cast<double>(radii.size());
-  const auto region = [&] {
-    const double zlo = std::max(g.fill_lo, 0.0), dz = (g.fill_hi - zlo) / 200.0;
-    double v = 0.0;
-    for (int k = 0; k < 200; ++k) {
-      const double rho = std::max(0.0, g.inner_radius(zlo + (k + 0.5) * dz, rmean));
-      v += granule::pi * rho * rho * dz;
-    }
-    return v;
-  };
-  for (int k = 0; k < 1000000 && volume > kMaxFillFraction * region(); ++k) grow();
-  for (double r : radii) {
-    bool placed = false;
-    for (int attempt = 0; !placed; ++attempt) {
-      if (attempt > 0 && attempt % 3000 == 0) grow();  // full: grow the region upwards
-      const double zlo = std::max(g.fill_lo + r, r * 1.01);
-      const double z = zlo + u(rng) * std::max(0.0, g.fill_hi - zlo);
-      const double rho_max = g.inner_radius(z, r) / gap;
-      if (!(rho_max > 0)) continue;
-      const double rho = rho_max * std::sqrt(u(rng)), phi = 2 * granule::pi * u(rng);
-      const double x = rho * std::cos(phi), y = rho * std::sin(phi);
-      const std::int64_t ci = cell(x), cj = cell(y), ck = cell(z);
-      bool ok = true;
-      for (std::int64_t a = -1; a <= 1 && ok; ++a)
-        for (std::int64_t b = -1; b <= 1 && ok; ++b)
-          for (std::int64_t d = -1; d <= 1 && ok; ++d) {
-            const auto it = grid.find(key(ci + a, cj + b, ck + d));
-            if (it == grid.end()) continue;
-            for (std::uint32_t q : it->second) {
-              const Sphere& o = out[q];
-              const double dx = x - o.x, dy = y - o.y, dz = z - o.z, rs = (r + o.r) * gap;
-              if (dx * dx + dy * dy + dz * dz < rs * rs) {
-                ok = false;
-                break;
-              }
-            }
-          }
-      if (!ok) continue;
-      grid[key(ci, cj, ck)].push_back(static_cast<std::uint32_t>(out.size()));
-      out.push_back({x, y, z, r});
-      placed = true;
-    }
-    if (tick && out.size() % 1024 == 0) tick(out.size());
-  }
+  const FunnelFill region(g, gap);
+  for (int k = 0; k < 1000000 && volume > kMaxFillFraction * region.centre_volume(rmean); ++k) grow();
+  const granule::insert::PackOptions opt{.seed = seed,
+                                         .gap = gap,
+                                         .max_attempts = 0,  // the region grows instead
+                                         .stall_attempts = 3000,
+                                         .on_stall = grow,
+                                         .tick_every = 1024,
+                                         .tick = tick};
+  const auto placed = granule::insert::pack(region, std::move(radii), opt);
+  std::vector<Sphere> out;
+  out.reserve(placed.spheres.size());
+  for (const auto& p : placed.spheres) out.push_back({p.centre.x(), p.centre.y(), p.centre.z(), p.radius});
   return out;
 }
 

@@ -11,9 +11,9 @@
 //                    count in the funnel did not change over one check interval (clogged)
 //   phase heap       until the kinetic energy criterion holds again, or heap_max_s
 // The pieces it is built from: walls.hpp (the wall set), geometry.hpp (the funnel's dimensions),
-// cloud.hpp (reading and generating the particles), run_state.hpp (RunState and its checkpoint
-// serialisation), analysis.hpp (solid fraction, angle of repose), outputs.hpp (summary.json, CSV,
-// VTK, progress lines).
+// cloud.hpp (reading and generating the particles with granule/insert), run_state.hpp (RunState
+// and its checkpoint serialisation), analysis.hpp (solid fraction, angle of repose), outputs.hpp
+// (summary.json, CSV, VTK, progress lines).
 #include <algorithm>
 #include <chrono>
 #include <functional>
@@ -36,7 +36,6 @@
 #include "geometry.hpp"
 #include "outputs.hpp"
 #include "input_files.hpp"
-#include "psd.hpp"
 #include "run_binding.hpp"
 #include "run_state.hpp"
 #include "walls.hpp"
@@ -216,7 +215,7 @@ class HallRunT {
     for (const Sphere& s : cloud)
       d.push_back(2 * s.r), facts_.mass0 += 4.0 / 3.0 * pi * s.r * s.r * s.r * c.density_kg_m3;
     const double q[] = {0.1, 0.5, 0.9};
-    facts_.realised = volume_quantiles(d, q);
+    facts_.realised = granule::insert::volume_quantiles(d, q);
     st_.counter = MassFlowCounter(g_.z_count, 0.0, 0.0, g_.r_count);
     st_.in_funnel_prev = count_in_funnel(sim_.particles(), g_);
     try {

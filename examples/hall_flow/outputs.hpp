@@ -15,6 +15,7 @@
 #include <granule/analysis/angle_of_repose.hpp>
 #include <granule/analysis/mass_flow.hpp>
 #include <granule/granule.hpp>
+#include <granule/insert/size_distribution.hpp>
 #include <granule/io/csv.hpp>
 #include <granule/io/output_file.hpp>
 #include <granule/io/vtk.hpp>
@@ -25,7 +26,6 @@
 #include "analysis.hpp"
 #include "case_file.hpp"
 #include "geometry.hpp"
-#include "psd.hpp"
 #include "run_state.hpp"
 
 namespace hall {
@@ -129,8 +129,8 @@ inline nlohmann::json summary_json(const HallCase& c, const Geometry& g, const R
                                      : "split log-normal (volume), continuous sampling") +
            (c.psd_as_number ? "; volume fractions used as number fractions (psd_as_number)"
                             : "; converted to numbers (fraction ~ volume / d^3)")},
-      {"sigma_ln_below", std::log(c.d50_m / c.d10_m) / z90},
-      {"sigma_ln_above", std::log(c.d90_m / c.d50_m) / z90},
+      {"sigma_ln_below", std::log(c.d50_m / c.d10_m) / granule::insert::z90},
+      {"sigma_ln_above", std::log(c.d90_m / c.d50_m) / granule::insert::z90},
       {"realised_d10_m", f.realised[0]},
       {"realised_d50_m", f.realised[1]},
       {"realised_d90_m", f.realised[2]},

@@ -13,6 +13,7 @@
 #include <cstdint>
 #include <granule/analysis/mass_flow.hpp>
 #include <granule/granule.hpp>
+#include <granule/insert/size_distribution.hpp>
 #include <granule/io/checkpoint.hpp>
 #include <granule/io/vtk.hpp>
 #include <span>
@@ -21,9 +22,9 @@
 #include <utility>
 #include <vector>
 
-#include "psd.hpp"
-
 namespace hall {
+
+using granule::insert::SizeClass;
 
 enum class Phase { settle, discharge, heap, done };
 inline const char* phase_name(Phase p) {
