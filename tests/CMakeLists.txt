@@ -43,7 +43,7 @@ function(granule_test_batches target files_per_batch)
   endif()
 endfunction()
 
-set(_batch_unit 4)        # 25 files: 7 batches (the last of one file)
+set(_batch_unit 5)        # 28 files: 6 batches
 set(_batch_validation 6)  # 11 files: 2
 set(_batch_extension 3)   # 5 files: 2
 foreach(suite unit validation extension)

@@ -83,3 +83,11 @@
 #include <granule/io/liggghts.hpp>
 #include <granule/io/output_file.hpp>
 #include <granule/io/vtk.hpp>
+
+// tools: particle insertion (size distributions, regions, packing, rate insertion)
+#include <granule/insert/mesh_region.hpp>
+#include <granule/insert/pack.hpp>
+#include <granule/insert/random.hpp>
+#include <granule/insert/rate.hpp>
+#include <granule/insert/region.hpp>
+#include <granule/insert/size_distribution.hpp>

@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
 """The documents a newcomer reads hold together:
 
-1. the README's quick-start block is examples/quickstart.cpp verbatim (the file is built and run
-   by the project's build, so the README's code compiles);
+1. the README's quick-start block is examples/quickstart.cpp verbatim, and each block marked as an
+   excerpt of a file appears in that file (the files are built by the project's build, so the
+   README's code compiles);
 2. every relative link in README.md, docs/*.md, bench/README.md and examples/*/README.md names a
    file or folder of the repository;
 3. none of them refers to documents outside the repository.
@@ -29,6 +30,15 @@ def main():
         want = (root / "examples" / "quickstart.cpp").read_text()
         if not m or m.group(1) != want:
             problems.append("README.md: the quick-start block differs from examples/quickstart.cpp")
+    # excerpts: a block after "<!-- an excerpt of FILE, verbatim" appears in FILE as it stands
+    # (dedented by the file's indentation of its first line)
+    for m in re.finditer(r"<!-- an excerpt of (\S+), verbatim[^\n]*\n```cpp\n(.*?)```", readme, re.S):
+        src = (root / m.group(1)).read_text()
+        lines = m.group(2).splitlines()
+        first = next((l for l in src.splitlines() if l.strip() == lines[0].strip()), None)
+        indent = first[: len(first) - len(first.lstrip())] if first is not None else ""
+        if "\n".join(indent + l if l else l for l in lines) not in src:
+            problems.append(f"README.md: the excerpt of {m.group(1)} differs from the file")
     docs = [root / "README.md", root / "bench" / "README.md"]
     docs += sorted((root / "docs").glob("*.md")) + sorted((root / "examples").glob("*/README.md"))
     for d in docs:
